@@ -245,7 +245,18 @@ def _plot(path, rec, d, X):
     fig = Figure(figsize=(6.4, 4.0), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
-    if d.source == "power":
+    if d.source == "known_well":
+        from rodpump.diagnosis.reference import align_to_reference
+
+        n = X.shape[1] // 2
+        ph = np.arange(n) / n
+        m_al, _ = align_to_reference(X[:1, :n], X[:1, n:])
+        ax.plot(ph, m_al[0] / 1e3, lw=1.0, label="measured (aligned)")
+        ax.plot(ph, X[0, n:] / 1e3, lw=1.2, label="normal cycle of the well (simulated)")
+        ax.set_xlabel("cycle phase from the bottom of the stroke [-]")
+        ax.set_ylabel("motor power [kW]")
+        ax.legend(fontsize=7)
+    elif d.source == "power":
         from rodpump.diagnosis.features import _lowpass
 
         p = X[0]
@@ -371,6 +382,17 @@ def _error_text(e, label) -> str:
             f"{str(e).splitlines()[0] if str(e) else ''} (a bug in rodpump)")
 
 
+def _known_well(args):
+    """``(model, reference)`` for ``--well SPEC`` (9k's known-well diagnosis), else None."""
+    if getattr(args, "well", None) is None:
+        return None
+    if args.source not in (None, "power"):
+        raise ParameterError(f"--well diagnoses power curves, not --source {args.source}")
+    from rodpump.diagnosis.reference import known_well_setup
+
+    return known_well_setup(args.well, args.model)
+
+
 def _cmd_predict(args) -> int:
     from rodpump.diagnosis.api import diagnose_rows, prepare
     from rodpump.diagnosis.data import read_measurements
@@ -381,6 +403,7 @@ def _cmd_predict(args) -> int:
     files = expand_inputs(args.inputs)
     models = {}
     rows = []
+    known = _known_well(args)
 
     def refused(f, record, e):
         label = f if record is None else f"{f} [{record}]"
@@ -438,14 +461,25 @@ def _cmd_predict(args) -> int:
             label = f if record is None else f"{f} [{record}]"
             try:
                 src = rec["kind"]
+                if known is not None and src != "power":
+                    raise ParameterError(f"input {str(f)!r} is a {src} record; --well "
+                                         "diagnoses power curves")
+                if known is not None:
+                    models.setdefault(src, known[0])
                 if src not in models:
                     models[src] = _load_model(args.model, src if args.model is None else None)
                 m = models[src]
-                if m.source != src:
+                if m.source != src and known is None:
                     raise ParameterError(f"input {f!r} is a {src} record but --model diagnoses "
                                          f"from {m.source}")
                 X = prepare(src, **{k: v for k, v in rec.items() if k not in ("kind", "meta")})
-                d = diagnose_rows(m, X)[0]
+                if known is not None:
+                    from rodpump.diagnosis.reference import known_well_rows
+
+                    X = known_well_rows(X, known[1])
+                    d = diagnose_rows(m, X)[0]
+                else:
+                    d = diagnose_rows(m, X)[0]
             except (KeyboardInterrupt, MemoryError):
                 raise
             except Exception as e:  # noqa: BLE001
@@ -646,4 +680,9 @@ def add_commands(sub, well_args) -> None:
                    "(CSV, or JSON when FILE ends with .json)")
     p.add_argument("--plot", nargs="?", const=".", metavar="DIR",
                    help="write INPUT-diagnosis.png (valve points marked) to DIR (default .)")
+    p.add_argument("--well", metavar="SPEC",
+                   help="the well's design (a preset name or a well file, as --preset / "
+                   "--params): diagnose against the simulated normal cycle of that well "
+                   "(known-well model; power curves only; docs/diagnosis.md 'Known-well "
+                   "diagnosis')")
     p.set_defaults(func=_cmd_predict)

@@ -48,7 +48,12 @@ def _pipeline(source, kind, groups, params=None):
     from rodpump.diagnosis.svm import CalibratedSVC
     from rodpump.diagnosis.transformers import CardFeatures, PowerCurveFeatures
 
-    ft = PowerCurveFeatures(groups) if source == "power" else CardFeatures(groups)
+    if source == "known_well":  # the power curve against its well's reference (9k)
+        from rodpump.diagnosis.transformers import KnownWellFeatures
+
+        ft = KnownWellFeatures(groups)
+    else:
+        ft = PowerCurveFeatures(groups) if source == "power" else CardFeatures(groups)
     params = params or {}
     if kind == "svm":
         clf = CalibratedSVC(C=params.get("C", 30.0), gamma=params.get("gamma", "scale"))
@@ -97,6 +102,10 @@ class _one_thread:
 
 
 def default_groups(source):
+    if source == "known_well":
+        from rodpump.diagnosis.reference import KNOWN_WELL_GROUPS
+
+        return KNOWN_WELL_GROUPS
     return POWER_GROUPS if source == "power" else CARD_GROUPS
 
 

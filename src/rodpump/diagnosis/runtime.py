@@ -81,6 +81,10 @@ def write_json(d: dict, path) -> None:
 def features_of(X, source: str, groups) -> np.ndarray:
     if source == "power":
         return power_features(X, tuple(groups))[0]
+    if source == "known_well":  # [measured | reference] rows (numpy only)
+        from rodpump.diagnosis.reference import known_well_features
+
+        return known_well_features(X, tuple(groups))[0]
     c, r = split_card_rows(X)
     return card_features(c, r, tuple(groups))[0]
 
