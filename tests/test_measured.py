@@ -100,23 +100,6 @@ def test_latin1_file_missing_samples_and_power_units(tmp_path):
     assert m.crank_angle_rad[1] == pytest.approx(np.deg2rad(18))
 
 
-@pytest.mark.parametrize("content, msg", [
-    (b"", "empty"),
-    (bytes(range(256)) * 4, "not a text"),
-    (b"position,load\nabc,def\n", "no rows of numbers"),
-    (b"speed,torque\n1,2\n3,4\n5,6\n", "cannot find the position and load"),
-    (b"position,load\n1,2\n3\n", "columns, expected 2"),
-    (b"position,load\n1,2\n3,x\n", "is not a number"),
-    (b"42\n43\n44\n", "one column of numbers"),
-])
-def test_malformed_files_get_one_line(tmp_path, content, msg):
-    f = tmp_path / "bad.csv"
-    f.write_bytes(content)
-    with pytest.raises(ParameterError, match=msg) as e:
-        read_measured(f)
-    assert "\n" not in str(e.value)
-
-
 def test_missing_file_and_directory(tmp_path):
     with pytest.raises(ParameterError, match="does not exist"):
         read_measured(tmp_path / "nope.csv")

@@ -454,6 +454,13 @@ def test_power_layouts_give_the_same_model_input(tmp_path):
 # ---------------------------------------------------------------------------------------
 @pytest.mark.parametrize("content, msg", [
     (b"Time,Power\n", "no rows of numbers"),
+    (b"", "empty"),
+    (bytes(range(256)) * 4, "not a text"),
+    (b"position,load\nabc,def\n", "no rows of numbers"),
+    (b"speed,torque\n1,2\n3,4\n5,6\n", "cannot find the position and load"),
+    (b"position,load\n1,2\n3\n", "columns, expected 2"),
+    (b"position,load\n1,2\n3,x\n", "is not a number"),
+    (b"42\n43\n44\n", "one column of numbers"),
     (b"speed;torque\n1;2\n3;4\n5;6\n", "cannot find the position and load"),
     (b"Sample,Power (kW)\n0,1\n1,2\n2,3\n3,4\n", "no time column"),
     (b"{\"well\": \"A\", \"spm\": 8}", "no arrays of numbers"),
