@@ -208,3 +208,38 @@ def test_builtin_power_model_answers_alike_wherever_the_record_starts():
         assert np.allclose(m.predict_proba(np.roll(p, k, axis=1)), P, atol=1e-6)
     assert m.metadata["kind"] == "cnn" and len(m.classes) == 18
     assert m.metadata["validation_wells"] > 100      # chosen on wells held out of the fit
+
+
+def test_interval_average_is_the_closed_form_mean_of_a_sine():
+    """A logger averaging over the last w of the cycle: the mean of sin(2 pi x) over
+    [x - w, x] is (cos 2 pi (x - w) - cos 2 pi x) / (2 pi w)."""
+    from rodpump.diagnosis.cnn_train import interval_average
+
+    x = np.arange(128) / 128
+    for w in (1 / 8, 1 / 13, 0.3):
+        exact = (np.cos(2 * np.pi * (x - w)) - np.cos(2 * np.pi * x)) / (2 * np.pi * w)
+        assert np.abs(interval_average(np.sin(2 * np.pi * x), w) - exact).max() < 1e-12
+    # a constant is kept; the cycle's mean energy is kept for any curve
+    rng = np.random.default_rng(1)
+    p = rng.normal(size=128)
+    assert interval_average(p, 0.2).mean() == pytest.approx(p.mean(), abs=1e-12)
+
+
+def test_augmentation_draws_meters_that_clip_or_rectify_reverse_power():
+    """Field wattmeters that do not register reverse power (clipped at 0) or that log |P|:
+    about P_CLIP + P_ABS of the augmented records have no negative sample, and those of a
+    clipped record sit at exactly 0 where the motor regenerates."""
+    from rodpump.diagnosis.cnn_train import P_ABS, P_CLIP, augment_curves
+
+    rng = np.random.default_rng(3)
+    n = 2000
+    ph = np.arange(128) / 128
+    # a regenerating cycle: down to -40 % of the peak, far beyond gain, offset and noise
+    p = 1e4 * (0.3 + np.sin(2 * np.pi * (ph[None, :] + rng.uniform(size=(n, 1)))))
+    q = augment_curves(p, np.random.default_rng(4))
+    nonneg = (q >= 0).all(axis=1)
+    share, want = nonneg.mean(), P_CLIP + P_ABS
+    assert abs(share - want) < 4 * np.sqrt(want * (1 - want) / n)
+    zero_floor = nonneg & (q.min(axis=1) == 0.0)
+    assert abs(zero_floor.mean() - P_CLIP) < 4 * np.sqrt(P_CLIP * (1 - P_CLIP) / n)
+    assert (q[zero_floor] == 0.0).mean() > 0.15       # the regenerating part reads 0

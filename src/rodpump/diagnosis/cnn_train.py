@@ -38,14 +38,39 @@ def _torch():
     return torch
 
 
+#: share of the augmented records whose negative power is clipped to 0 (meters that do not
+#: register reverse power) and whose power is logged as its magnitude |P|
+P_CLIP = 0.15
+P_ABS = 0.05
+#: samples a cycle of the low-rate records (30 % of the augmented records)
+LOW_RATE = (8, 96)
+
+
+def interval_average(p: np.ndarray, width: float) -> np.ndarray:
+    """The periodic curve ``p (..., N)`` averaged over the trailing window ``width`` [-]
+    (fraction of the cycle): ``q(x) = (1/w) int_{x-w}^{x} p``, what a logger that reports
+    the mean power of each interval records at the interval's end.  Exact in Fourier: the
+    harmonic ``k`` is multiplied by ``sinc(k w) exp(-i pi k w)``."""
+    p = np.asarray(p, float)
+    N = p.shape[-1]
+    k = np.fft.rfftfreq(N, 1.0 / N)
+    H = np.sinc(k * width) * np.exp(-1j * np.pi * k * width)
+    return np.fft.irfft(np.fft.rfft(p, axis=-1) * H, n=N, axis=-1)
+
+
 def augment_curves(p: np.ndarray, rng: np.random.Generator, strength: float = 1.0) -> np.ndarray:
     """A random field-like distortion of each power curve ``p (n, N)`` [W].
 
     Per curve: a start point anywhere in the cycle (circular shift by a fractional number
     of samples, Fourier), gain 0.9-1.1 and offset +-3 % of the range (wattmeter
-    calibration), with probability 0.3 a lower sampling rate (16-96 samples a cycle,
-    linearly re-interpolated), 0.2 missing samples (5-20 % dropped and interpolated), 0.5
-    white noise (0-3 % of the range)."""
+    calibration), with probability 0.3 a lower sampling rate (8-96 samples a cycle: a
+    1-5 samples/s logger on a 3-15 SPM well; half of them averaged over the sampling
+    interval, as an energy-integrating kW logger does; linearly re-interpolated), 0.2
+    missing samples (5-20 % dropped and interpolated), 0.5 white noise (0-3 % of the
+    range), and last, as the meter's output stage, with probability :data:`P_CLIP` the
+    negative power clipped to 0 (a meter that does not register reverse power: the
+    regenerating part of the cycle reads 0) and with probability :data:`P_ABS` its
+    magnitude ``|P|`` (a meter that logs apparent or unsigned power)."""
     p = np.asarray(p, float)
     n, N = p.shape
     k = np.fft.rfftfreq(N, 1.0 / N)
@@ -58,9 +83,12 @@ def augment_curves(p: np.ndarray, rng: np.random.Generator, strength: float = 1.
     ph = np.arange(N) / N
     low = np.nonzero(rng.uniform(size=n) < 0.3 * strength)[0]
     for i in low:
-        m = int(rng.integers(16, 97))
+        m = int(rng.integers(LOW_RATE[0], LOW_RATE[1] + 1))
+        qi = q[i]
+        if rng.uniform() < 0.5:
+            qi = interval_average(qi, 1.0 / m)
         g = np.arange(m) / m + rng.uniform(0, 1.0 / m)
-        v = np.interp(g, ph, q[i], period=1.0)
+        v = np.interp(g, ph, qi, period=1.0)
         q[i] = np.interp(ph, g, v, period=1.0)
     miss = np.nonzero(rng.uniform(size=n) < 0.2 * strength)[0]
     for i in miss:
@@ -70,6 +98,11 @@ def augment_curves(p: np.ndarray, rng: np.random.Generator, strength: float = 1.
     noisy = rng.uniform(size=n) < 0.5 * strength
     sig = rng.uniform(0, 0.03, n) * noisy * rngp[:, 0]
     q = q + rng.normal(size=(n, N)) * sig[:, None]
+    u = rng.uniform(size=n)
+    clip = u < P_CLIP * strength
+    mag = (u >= P_CLIP * strength) & (u < (P_CLIP + P_ABS) * strength)
+    q[clip] = np.maximum(q[clip], 0.0)
+    q[mag] = np.abs(q[mag])
     return q
 
 
