@@ -140,7 +140,7 @@ def load_set(d, cache, level):
     R = np.array([recs[int(k)]["power"] if o else np.zeros(M.shape[1])
                   for k, o in zip(w, ok, strict=True)])
     y = df["state"].to_numpy().astype(str)
-    return M[ok], R[ok], y[ok], w[ok], int((~ok).sum()), df["severity"].to_numpy()[ok]
+    return M[ok], R[ok], y[ok], w[ok], y[~ok], df["severity"].to_numpy()[ok]
 
 
 def fit(M, R, y, w, kind, **kw):
@@ -164,10 +164,14 @@ def main(argv=None):
     ap.add_argument("--model-level", default="nominal")
     ap.add_argument("--seed", type=int, default=9)
     ap.add_argument("--max-wells", type=int)
+    ap.add_argument("--groups", help="feature groups (default: all of KNOWN_WELL_GROUPS)")
+    ap.add_argument("--train-level", help="validate: train on this level's references, "
+                    "validate on each of --levels (default: the same level)")
     a = ap.parse_args(argv)
     levels = [s for s in a.levels.split(",") if s]
+    gkw = {"groups": tuple(a.groups.split(","))} if a.groups else {}
     steps = set(a.steps.split(","))
-    from rodpump.diagnosis.evaluate import confusion_png, evaluate_model
+    from rodpump.diagnosis.evaluate import confusion_png, evaluate_model, metrics
     from rodpump.diagnosis.reference import known_well_rows
     from rodpump.io import write_json
 
@@ -182,12 +186,18 @@ def main(argv=None):
             wu = np.unique(w)
             val = set(rng.choice(wu, size=len(wu) // 5, replace=False).tolist())
             iv = np.array([k in val for k in w])
-            m = fit(M[~iv], R[~iv], y[~iv], w[~iv], a.kind, min_coverage=0.95,
-                    grid={"learning_rate": [0.1]} if a.kind == "gbm" else None)
+            if a.train_level and a.train_level != lv:
+                M2, R2, y2, w2, _, _ = load_set(a.train_dir, a.cache, a.train_level)
+                it = ~np.array([k in val for k in w2])
+                m = fit(M2[it], R2[it], y2[it], w2[it], a.kind, min_coverage=0.95,
+                        grid={"learning_rate": [0.1]} if a.kind == "gbm" else None, **gkw)
+            else:
+                m = fit(M[~iv], R[~iv], y[~iv], w[~iv], a.kind, min_coverage=0.95,
+                        grid={"learning_rate": [0.1]} if a.kind == "gbm" else None, **gkw)
             res = evaluate_model(m, known_well_rows(M[iv], R[iv]), y[iv])
             log(f"validate {lv}: macro recall {res['macro_recall']:.3f} accuracy "
                 f"{res['accuracy']:.3f} on {res['n']} samples of {len(val)} wells "
-                f"({nbad} without reference)")
+                f"({len(nbad)} without reference)")
             summary[lv] = {"macro_recall": res["macro_recall"], "accuracy": res["accuracy"],
                            "recall": res["recall"]}
             print(json.dumps({"validate": lv, "macro_recall": res["macro_recall"],
@@ -198,26 +208,37 @@ def main(argv=None):
         for lv in levels:
             M, R, y, w, nbad, _ = load_set(a.train_dir, a.cache, lv)
             m = fit(M, R, y, w, a.kind, min_coverage=0.95,
-                    grid={"learning_rate": [0.1]} if a.kind == "gbm" else None)
-            Mt, Rt, yt, wt, nbad_t, _ = load_set(a.test_dir, a.cache, lv)
+                    grid={"learning_rate": [0.1]} if a.kind == "gbm" else None, **gkw)
+            Mt, Rt, yt, wt, ybad, _ = load_set(a.test_dir, a.cache, lv)
             res = evaluate_model(m, known_well_rows(Mt, Rt), yt)
+            # the samples of wells whose normal reference did not settle count as errors
+            P = m.predict_proba(known_well_rows(Mt, Rt))
+            best = np.asarray(m.classes, dtype=object)[np.argmax(P, axis=1)]
+            allm = metrics(np.concatenate([yt, ybad]),
+                           np.concatenate([best, np.full(len(ybad), "uncertain")]))
             res.update(level=lv, uncertainty=UNCERTAINTY[lv].to_dict(), kind=a.kind,
-                       n_without_reference=nbad_t, data=str(a.test_dir),
-                       train=str(a.train_dir))
+                       n_without_reference=int(len(ybad)), data=str(a.test_dir),
+                       train=str(a.train_dir),
+                       with_unreferenced_as_errors={"n": allm["n"],
+                                                    "macro_recall": allm["macro_recall"],
+                                                    "accuracy": allm["accuracy"]})
             (out / lv).mkdir(parents=True, exist_ok=True)
             write_json(out / lv / "metrics.json", res)
             confusion_png(res, out / lv / "confusion.png",
                           f"known-well {a.kind}, design {lv}, on {Path(a.test_dir).name}")
             log(f"test {lv}: macro recall {res['macro_recall']:.3f} accuracy "
                 f"{res['accuracy']:.3f} coverage {res['coverage']:.2f} on {res['n']}")
-            test_sum[lv] = {k: res[k] for k in ("macro_recall", "accuracy", "coverage", "n")}
+            test_sum[lv] = {k: res[k] for k in ("macro_recall", "accuracy", "coverage", "n",
+                                                 "n_without_reference",
+                                                 "with_unreferenced_as_errors")}
+            test_sum[lv]["recall"] = res["recall"]
         write_json(out / "summary.json", test_sum)
     if "model" in steps and a.model_out:
         M, R, y, w, _, _ = load_set(a.train_dir, a.cache, a.model_level)
         from rodpump.diagnosis.model import manifest_hash
 
         m = fit(M, R, y, w, a.kind, min_coverage=0.95,
-                grid={"learning_rate": [0.1]} if a.kind == "gbm" else None,
+                grid={"learning_rate": [0.1]} if a.kind == "gbm" else None, **gkw,
                 manifest={"training_set": str(a.train_dir), "design_uncertainty":
                           UNCERTAINTY[a.model_level].to_dict()})
         m.export(a.model_out)
