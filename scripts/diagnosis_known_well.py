@@ -51,9 +51,16 @@ def set_seed(d) -> int:
     return int(man["config"]["seed"]), int(man["config"].get("max_cycles", 25))
 
 
+def base_level(level):
+    """``"nominal#2"`` -> ``"nominal"`` (a further independent draw of that level)."""
+    return level.split("#")[0]
+
+
 def draw_seed(seed, well_id, level):
+    base, _, k = level.partition("#")
     return int(np.random.SeedSequence([int(seed), int(well_id), 0x4B57,
-                                       list(UNCERTAINTY).index(level)]).generate_state(1)[0])
+                                       list(UNCERTAINTY).index(base), int(k or 0)]
+                                      ).generate_state(1)[0])
 
 
 def cache_file(cache, d, level):
@@ -111,7 +118,8 @@ def build_references(d, cache, levels, max_wells=None):
                 ex = ReferenceCurve(e["power"], e["spm"], well.wellbore.pump_depth_m - e["sub"],
                                     e["sub"], 0)
             try:
-                r = well_reference(well, level, draw_seed(seed, w, level), max_cycles, ex)
+                r = well_reference(well, base_level(level), draw_seed(seed, w, level),
+                                   max_cycles, ex)
                 recs[w] = {"power": r.power_W, "spm": r.spm, "sub": r.submergence_m, "ok": True}
             except (ParameterError, SimulationError) as e:
                 log(f"  well {w}: {e}")
@@ -125,22 +133,59 @@ def build_references(d, cache, levels, max_wells=None):
             exact = recs
 
 
-def load_set(d, cache, level):
+def load_set(d, cache, level, signals="measured", augment=1, seed=0):
     """Measured curves, labels, wells and the reference of each sample (rows whose reference
-    failed are dropped and counted)."""
+    failed are dropped, their states returned).  ``augment`` > 1 adds ``augment - 1`` further
+    wattmeter realisations of each sample (rodpump.diagnosis.data.remeasure) with the same
+    reference (training only)."""
     from rodpump.dataset import load
-    from rodpump.diagnosis.data import power_matrix
+    from rodpump.diagnosis.data import power_matrix, remeasure
 
-    df = load(d, columns=["sample_id", "well_id", "state", "meas_power_t_s", "meas_power_W",
-                          "t_s", "power_W", "severity"])
-    M = power_matrix(df, measured=True)
+    cols = ["sample_id", "well_id", "state", "meas_power_t_s", "meas_power_W", "t_s", "power_W",
+            "severity"]
+    if augment > 1:
+        cols += ["current_A", "position_m", "load_N", "params"]
+    df = load(d, columns=cols)
+    M = power_matrix(df, measured=signals == "measured", use_angle=False)
     recs = _load(cache_file(cache, d, level))
     w = df["well_id"].to_numpy().astype(int)
     ok = np.array([recs.get(int(k), {"ok": False})["ok"] for k in w])
     R = np.array([recs[int(k)]["power"] if o else np.zeros(M.shape[1])
                   for k, o in zip(w, ok, strict=True)])
     y = df["state"].to_numpy().astype(str)
-    return M[ok], R[ok], y[ok], w[ok], y[~ok], df["severity"].to_numpy()[ok]
+    sev = df["severity"].to_numpy()
+    aug = np.zeros(len(y), bool)
+    if augment > 1:
+        extra = []
+        for i in np.nonzero(ok)[0]:
+            row = df.iloc[int(i)]
+            for j in range(1, augment):
+                r = remeasure(row, seed * 1_000_003 + int(i) * 64 + j)
+                extra.append((int(i), r))
+        Me = power_matrix([r for _, r in extra], measured=True)
+        ie = np.array([i for i, _ in extra], int)
+        M = np.concatenate([M, Me])
+        R = np.concatenate([R, R[ie]])
+        y = np.concatenate([y, y[ie]])
+        w = np.concatenate([w, w[ie]])
+        sev = np.concatenate([sev, sev[ie]])
+        ok = np.concatenate([ok, ok[ie]])
+        aug = np.concatenate([aug, np.ones(len(ie), bool)])
+    return M[ok], R[ok], y[ok], w[ok], y[~ok & ~aug], sev[ok], aug[ok]
+
+
+def train_set(a, lv):
+    """The training rows of level ``lv``: each sample with ``--train-draws`` references of
+    its well (independent design draws; exact: one) and ``--augment`` wattmeter records.
+    Returns ``(M, R, y, w, primary)``, ``primary`` marking each sample's own record with the
+    first draw (the rows a validation scores)."""
+    draws = 1 if base_level(lv) == "exact" else max(1, a.train_draws)
+    parts = []
+    for k in range(draws):
+        lk = lv if k == 0 else f"{lv}#{k}"
+        M, R, y, w, _, _, aug = load_set(a.train_dir, a.cache, lk, a.signals, a.augment)
+        parts.append((M, R, y, w, ~aug & (k == 0)))
+    return tuple(np.concatenate([p[i] for p in parts]) for i in range(5))
 
 
 def fit(M, R, y, w, kind, **kw):
@@ -164,11 +209,20 @@ def main(argv=None):
     ap.add_argument("--model-level", default="nominal")
     ap.add_argument("--seed", type=int, default=9)
     ap.add_argument("--max-wells", type=int)
+    ap.add_argument("--signals", default="measured", help="measured (the wattmeter records, "
+                    "default) or true (the simulator's curves: the sensor-free ceiling)")
+    ap.add_argument("--augment", type=int, default=1, help="wattmeter realisations per "
+                    "training sample (default 1: the set's own)")
+    ap.add_argument("--max-iter", type=int, default=150, help="gbm boosting iterations")
+    ap.add_argument("--train-draws", type=int, default=1, help="reference draws per training "
+                    "well for the uncertain levels (LEVEL, LEVEL#1, ...; default 1)")
     ap.add_argument("--groups", help="feature groups (default: all of KNOWN_WELL_GROUPS)")
     ap.add_argument("--train-level", help="validate: train on this level's references, "
                     "validate on each of --levels (default: the same level)")
     a = ap.parse_args(argv)
     levels = [s for s in a.levels.split(",") if s]
+    grid = ({"learning_rate": [0.1], "max_iter": [a.max_iter]} if a.kind == "gbm"
+            else {"C": [30.0], "gamma": ["scale"]})
     gkw = {"groups": tuple(a.groups.split(","))} if a.groups else {}
     steps = set(a.steps.split(","))
     from rodpump.diagnosis.evaluate import confusion_png, evaluate_model, metrics
@@ -176,28 +230,33 @@ def main(argv=None):
     from rodpump.io import write_json
 
     if "references" in steps:
-        for d in [a.train_dir] + ([a.test_dir] if a.test_dir else []):
-            build_references(d, a.cache, levels, a.max_wells)
+        extra = [f"{lv}#{k}" for lv in levels if base_level(lv) != "exact"
+                 for k in range(1, a.train_draws)]
+        build_references(a.train_dir, a.cache, levels + extra, a.max_wells)
+        if a.test_dir:
+            build_references(a.test_dir, a.cache, levels, a.max_wells)
     summary = {}
     if "validate" in steps:
         for lv in levels:
-            M, R, y, w, nbad, _ = load_set(a.train_dir, a.cache, lv)
+            M, R, y, w, prim = train_set(a, lv)
             rng = np.random.default_rng(a.seed)
             wu = np.unique(w)
             val = set(rng.choice(wu, size=len(wu) // 5, replace=False).tolist())
             iv = np.array([k in val for k in w])
+            it = ~iv
+            iv &= prim
             if a.train_level and a.train_level != lv:
-                M2, R2, y2, w2, _, _ = load_set(a.train_dir, a.cache, a.train_level)
-                it = ~np.array([k in val for k in w2])
-                m = fit(M2[it], R2[it], y2[it], w2[it], a.kind, min_coverage=0.95,
-                        grid={"learning_rate": [0.1]} if a.kind == "gbm" else None, **gkw)
+                M2, R2, y2, w2, _ = train_set(a, a.train_level)
+                it2 = ~np.array([k in val for k in w2])
+                m = fit(M2[it2], R2[it2], y2[it2], w2[it2], a.kind, min_coverage=0.95,
+                        grid=grid, **gkw)
             else:
-                m = fit(M[~iv], R[~iv], y[~iv], w[~iv], a.kind, min_coverage=0.95,
-                        grid={"learning_rate": [0.1]} if a.kind == "gbm" else None, **gkw)
+                m = fit(M[it], R[it], y[it], w[it], a.kind, min_coverage=0.95,
+                        grid=grid, **gkw)
             res = evaluate_model(m, known_well_rows(M[iv], R[iv]), y[iv])
             log(f"validate {lv}: macro recall {res['macro_recall']:.3f} accuracy "
                 f"{res['accuracy']:.3f} on {res['n']} samples of {len(val)} wells "
-                f"({len(nbad)} without reference)")
+                f"(train {int(it.sum())} rows)")
             summary[lv] = {"macro_recall": res["macro_recall"], "accuracy": res["accuracy"],
                            "recall": res["recall"]}
             print(json.dumps({"validate": lv, "macro_recall": res["macro_recall"],
@@ -206,17 +265,17 @@ def main(argv=None):
         out = Path(a.out)
         test_sum = {}
         for lv in levels:
-            M, R, y, w, nbad, _ = load_set(a.train_dir, a.cache, lv)
+            M, R, y, w, _ = train_set(a, lv)
             m = fit(M, R, y, w, a.kind, min_coverage=0.95,
-                    grid={"learning_rate": [0.1]} if a.kind == "gbm" else None, **gkw)
-            Mt, Rt, yt, wt, ybad, _ = load_set(a.test_dir, a.cache, lv)
+                    grid=grid, **gkw)
+            Mt, Rt, yt, wt, ybad, _, _ = load_set(a.test_dir, a.cache, lv, a.signals)
             res = evaluate_model(m, known_well_rows(Mt, Rt), yt)
             # the samples of wells whose normal reference did not settle count as errors
             P = m.predict_proba(known_well_rows(Mt, Rt))
             best = np.asarray(m.classes, dtype=object)[np.argmax(P, axis=1)]
             allm = metrics(np.concatenate([yt, ybad]),
                            np.concatenate([best, np.full(len(ybad), "uncertain")]))
-            res.update(level=lv, uncertainty=UNCERTAINTY[lv].to_dict(), kind=a.kind,
+            res.update(level=lv, uncertainty=UNCERTAINTY[base_level(lv)].to_dict(), kind=a.kind,
                        n_without_reference=int(len(ybad)), data=str(a.test_dir),
                        train=str(a.train_dir),
                        with_unreferenced_as_errors={"n": allm["n"],
@@ -234,11 +293,11 @@ def main(argv=None):
             test_sum[lv]["recall"] = res["recall"]
         write_json(out / "summary.json", test_sum)
     if "model" in steps and a.model_out:
-        M, R, y, w, _, _ = load_set(a.train_dir, a.cache, a.model_level)
+        M, R, y, w, _ = train_set(a, a.model_level)
         from rodpump.diagnosis.model import manifest_hash
 
         m = fit(M, R, y, w, a.kind, min_coverage=0.95,
-                grid={"learning_rate": [0.1]} if a.kind == "gbm" else None, **gkw,
+                grid=grid, **gkw,
                 manifest={"training_set": str(a.train_dir), "design_uncertainty":
                           UNCERTAINTY[a.model_level].to_dict()})
         m.export(a.model_out)
