@@ -5,6 +5,7 @@ reported), everything converted to SI, a card record cut to its last complete cy
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -38,6 +39,128 @@ def _spread_repeated_stamps(t: np.ndarray, meta: dict) -> np.ndarray:
     return out
 
 
+@dataclass
+class _Found:
+    """What reading one table has found beside the samples: the record's ``meta``, the unit
+    used for each quantity (``meta["units"]``), the units guessed, in order
+    (``meta["units_guessed"]``), and the sentences for the user (``meta["notes"]``)."""
+    meta: dict
+    notes: list = field(default_factory=list)
+    guessed: list = field(default_factory=list)
+    unit_used: dict = field(default_factory=dict)
+
+    def conv(self, q: str, v, unit: str, how: str, opt: str):
+        """``v`` [``unit``] of quantity ``q`` -> SI, the unit recorded (``how``: ``"given"``
+        or ``"guessed"``); ``opt`` names the unit's source in a refusal."""
+        f = _factor(unit, _DIM[q], opt)
+        self.unit_used[q] = canonical_unit(unit)
+        self.meta[f"{q}_unit"] = canonical_unit(unit) + ("" if how != "guessed" else " (guessed)")
+        if how == "guessed":
+            self.guessed.append(canonical_unit(unit))
+        return v * f
+
+
+def _time_column(t: np.ndarray, stamps: bool, unit: str | None, opt: str,
+                 found: _Found) -> np.ndarray:
+    """A time column -> seconds from its first sample [s].
+
+    Parameters
+    ----------
+    t : ndarray  The column as read (date-times already in seconds [s]).
+    stamps : bool  The cells were date-times / times of day (a day is added at midnight).
+    unit : str or None  The unit given or declared; None: guessed (a median step above
+        0.5 is ms, serial-day numbers are spreadsheet date-times, else s).
+    opt : str  Where the unit came from, for a refusal (``"--time-unit"``).
+    found : _Found  Units and notes of the record (updated).
+    """
+    meta, notes = found.meta, found.notes
+    if stamps:
+        found.unit_used["time"] = "s"
+        meta["time_unit"] = "s (date-times)"
+        d = np.diff(t)
+        if t.size and np.nanmax(t) < 86400.0 and (d < -43200.0).any():
+            t = t + 86400.0 * np.concatenate([[0], np.cumsum(d < -43200.0)])  # midnight
+    elif unit:
+        t = found.conv("time", t, unit, "given", opt)
+    else:
+        d = np.diff(t[np.isfinite(t)])
+        med = float(np.median(d)) if d.size else 0.0
+        fin = t[np.isfinite(t)]
+        if fin.size and 20000.0 <= fin.min() and fin.max() <= 80000.0 and 0 < med < 0.01:
+            t = t * 86400.0
+            found.unit_used["time"] = "s"
+            meta["time_unit"] = "days (spreadsheet serial date-times)"
+            notes.append("time column read as spreadsheet serial days (1900 date system)")
+        elif med > 0.5:
+            t = found.conv("time", t, "ms", "guessed", "time")
+            notes.append(f"time unit guessed: ms (a median step of {med:g} s would be "
+                         f"too slow for a pumping cycle); give --time-unit")
+        else:
+            found.unit_used["time"] = "s"
+            meta["time_unit"] = "s (guessed)"
+            found.guessed.append("s")
+    t = _spread_repeated_stamps(t, meta)
+    fin = t[np.isfinite(t)]
+    if fin.size:
+        t = t - fin[0]
+    return t
+
+
+def _time_from_rate(name: str, idx: np.ndarray | None, n: int, rate: float,
+                    meta: dict) -> np.ndarray:
+    """Sample times [s] from the sample numbers ``idx`` (or the sample order) and the
+    sampling rate [Hz]; refuses a rate that is not a positive number."""
+    if not math.isfinite(rate) or rate <= 0:
+        raise ParameterError(f"{name}: sampling rate {rate!r} must be a positive number")
+    if idx is None or not np.all(np.isfinite(idx)):
+        idx = np.arange(n, dtype=float)
+    meta["time_from"] = f"sample number / {rate:g} Hz"
+    return (idx - idx[0]) / rate
+
+
+def _power_record(t, P: np.ndarray, ang, unit: str | None, angle_unit: str | None, opt: str,
+                  name: str, found: _Found):
+    """A power curve in SI: power [W] (unit given, else a peak below 500 is kW), the crank
+    angle [rad] (degrees when above 7 and not given), and the time [s] from the angle and
+    the SPM / period when there is no time.
+
+    Returns
+    -------
+    (t_s, power_W, crank_angle_rad) : ndarrays (``t_s``, ``crank_angle_rad`` may be None).
+    """
+    meta, notes = found.meta, found.notes
+    if unit:
+        P = found.conv("power", P, unit, "given", opt)
+    else:
+        peak = float(np.nanmax(np.abs(P))) if np.isfinite(P).any() else 0.0
+        if 0 < peak < 500.0:
+            P = found.conv("power", P, "kW", "guessed", "power")
+            notes.append(f"power unit guessed: kW (a peak of {peak:.3g} W is no pumping "
+                         f"motor); give --power-unit")
+        else:
+            P = found.conv("power", P, "W", "guessed", "power")
+    if np.isfinite(P).any() and np.nanmin(P) < 0:
+        meta["negative_power"] = "yes (regeneration: the motor is driven by the load)"
+    if ang is not None:
+        if angle_unit:
+            ang = found.conv("angle", ang, angle_unit, "given", f"{name} angle unit")
+        elif np.isfinite(ang).any() and np.nanmax(np.abs(ang)) > 7.0:
+            ang = found.conv("angle", ang, "deg", "guessed", "angle")
+    if t is None and ang is not None:
+        # no time: the crank angle gives the phase; the period from SPM / Period lines
+        T = meta.get("period_s") or (60.0 / meta["spm"] if meta.get("spm") else None)
+        a = np.unwrap(np.where(np.isfinite(ang), ang, np.nanmean(ang)))
+        t = np.abs(a - a[0]) / (2 * math.pi) * (T or 1.0)
+        meta["time_from"] = "crank angle" + (f" and a {T:g} s period" if T else
+                                             " (period unknown: 1 s a revolution)")
+    if np.isfinite(P).any():
+        pk = float(np.nanmax(np.abs(P)))
+        if not 50.0 <= pk <= 2e6:
+            notes.append(f"warning: a peak power of {pk:.4g} W is no pumping motor's "
+                         f"(50 W to 2 MW): check the unit (--power-unit)")
+    return t, P, ang
+
+
 def _named_columns(header: list[str], width: int, source, name: str,
                    notes: list) -> tuple[dict, dict, str]:
     """Columns of a table with a header: quantity -> column index, quantity -> unit in
@@ -67,13 +190,23 @@ def _named_columns(header: list[str], width: int, source, name: str,
 
 def _interpret(tb: _Table, name, source, units, position_unit, load_unit, time_unit,
                power_unit, sample_rate_Hz, stroke_m, single_ok) -> Measured:
+    """One table -> a :class:`Measured` record in SI.
+
+    The columns are chosen from the header (:func:`_named_columns`) or from the values
+    (:func:`~rodpump.measured.headerless._headerless_columns`); the units are, in order,
+    the overrides (``position_unit`` ...), the header's, the metadata lines', ``units``
+    (``"field"``: in, lb; ``"si"``: m, N), else guessed from physically possible values and
+    reported (``meta["units_guessed"]``, ``meta["notes"]``); a card record of several
+    strokes is cut to its last complete cycle.  Parameters as
+    :func:`rodpump.measured.read_measured`; ``name`` names the file in refusals.
+    """
     data, meta, header = tb.data, tb.meta, tb.header
     n, width = data.shape
     if n == 0 or width == 0:
         raise ParameterError(f"{name} has no rows of numbers (expected columns such as "
                              f"position_m, load_N or t_s, power_W; {ACCEPTED})")
-    notes: list[str] = []
-    guessed: list[str] = []
+    found = _Found(meta)
+    notes, guessed, unit_used = found.notes, found.guessed, found.unit_used
     cols: dict[str, int] = {}
     col_units: dict[str, str | None] = {}
     if header is not None:
@@ -97,21 +230,12 @@ def _interpret(tb: _Table, name, source, units, position_unit, load_unit, time_u
             units = "si"
         else:
             notes.append(f"'Units: {declared}' not understood (field or SI)")
-    unit_used: dict[str, str] = {}
 
     def raw(q):
         if q == "power" and "power_phases" in cols:
             meta["power_phases_summed"] = [header[j] for j in cols["power_phases"]]
             return data[:, cols["power_phases"]].sum(axis=1)
         return None if q not in cols else data[:, cols[q]].copy()
-
-    def conv(q, v, unit, how, opt):
-        f = _factor(unit, _DIM[q], opt)
-        unit_used[q] = canonical_unit(unit)
-        meta[f"{q}_unit"] = canonical_unit(unit) + ("" if how != "guessed" else " (guessed)")
-        if how == "guessed":
-            guessed.append(canonical_unit(unit))
-        return v * f
 
     pct_cols = meta.pop("_pct_cols", set())
 
@@ -127,48 +251,14 @@ def _interpret(tb: _Table, name, source, units, position_unit, load_unit, time_u
     t = raw("time")
     ts_cols = meta.pop("_ts_cols", set())
     if t is not None:
-        u = explicit("time", time_unit)
-        if cols["time"] in ts_cols:
-            unit_used["time"] = "s"
-            meta["time_unit"] = "s (date-times)"
-            d = np.diff(t)
-            if t.size and np.nanmax(t) < 86400.0 and (d < -43200.0).any():
-                t = t + 86400.0 * np.concatenate([[0], np.cumsum(d < -43200.0)])  # midnight
-        elif u:
-            t = conv("time", t, u, "given", "--time-unit" if time_unit else f"{name} time unit")
-        else:
-            d = np.diff(t[np.isfinite(t)])
-            med = float(np.median(d)) if d.size else 0.0
-            fin = t[np.isfinite(t)]
-            if fin.size and 20000.0 <= fin.min() and fin.max() <= 80000.0 and 0 < med < 0.01:
-                t = t * 86400.0
-                unit_used["time"] = "s"
-                meta["time_unit"] = "days (spreadsheet serial date-times)"
-                notes.append("time column read as spreadsheet serial days (1900 date system)")
-            elif med > 0.5:
-                t = conv("time", t, "ms", "guessed", "time")
-                notes.append(f"time unit guessed: ms (a median step of {med:g} s would be "
-                             f"too slow for a pumping cycle); give --time-unit")
-            else:
-                unit_used["time"] = "s"
-                meta["time_unit"] = "s (guessed)"
-                guessed.append("s")
-        t = _spread_repeated_stamps(t, meta)
-        fin = t[np.isfinite(t)]
-        if fin.size:
-            t = t - fin[0]
+        t = _time_column(t, cols["time"] in ts_cols, explicit("time", time_unit),
+                         "--time-unit" if time_unit else f"{name} time unit", found)
     else:
         rate = sample_rate_Hz or meta.get("sample_rate_Hz")
         if rate is None and meta.get("sample_interval_s"):
             rate = 1.0 / meta["sample_interval_s"]
-        if rate is not None and (not math.isfinite(rate) or rate <= 0):
-            raise ParameterError(f"{name}: sampling rate {rate!r} must be a positive number")
         if rate is not None:
-            idx = raw("index")
-            if idx is None or not np.all(np.isfinite(idx)):
-                idx = np.arange(n, dtype=float)
-            t = (idx - idx[0]) / rate
-            meta["time_from"] = f"sample number / {rate:g} Hz"
+            t = _time_from_rate(name, raw("index"), n, rate, meta)
         elif kind == "power" and header is None and width == 1:
             raise ParameterError(
                 f"{name} has one column of numbers; expected two (position, load or time, "
@@ -181,38 +271,9 @@ def _interpret(tb: _Table, name, source, units, position_unit, load_unit, time_u
                 f"--sample-rate)")
     if kind == "power":
         P = raw("power")
-        u = explicit("power", power_unit)
-        if u:
-            P = conv("power", P, u, "given", "--power-unit" if power_unit else f"{name} power unit")
-        else:
-            peak = float(np.nanmax(np.abs(P))) if np.isfinite(P).any() else 0.0
-            if 0 < peak < 500.0:
-                P = conv("power", P, "kW", "guessed", "power")
-                notes.append(f"power unit guessed: kW (a peak of {peak:.3g} W is no pumping "
-                             f"motor); give --power-unit")
-            else:
-                P = conv("power", P, "W", "guessed", "power")
-        if np.isfinite(P).any() and np.nanmin(P) < 0:
-            meta["negative_power"] = "yes (regeneration: the motor is driven by the load)"
-        ang = raw("angle")
-        if ang is not None:
-            u = col_units.get("angle")
-            if u:
-                ang = conv("angle", ang, u, "given", f"{name} angle unit")
-            elif np.isfinite(ang).any() and np.nanmax(np.abs(ang)) > 7.0:
-                ang = conv("angle", ang, "deg", "guessed", "angle")
-        if t is None and ang is not None:
-            # no time: the crank angle gives the phase; the period from SPM / Period lines
-            T = meta.get("period_s") or (60.0 / meta["spm"] if meta.get("spm") else None)
-            a = np.unwrap(np.where(np.isfinite(ang), ang, np.nanmean(ang)))
-            t = np.abs(a - a[0]) / (2 * math.pi) * (T or 1.0)
-            meta["time_from"] = "crank angle" + (f" and a {T:g} s period" if T else
-                                                 " (period unknown: 1 s a revolution)")
-        if np.isfinite(P).any():
-            pk = float(np.nanmax(np.abs(P)))
-            if not 50.0 <= pk <= 2e6:
-                notes.append(f"warning: a peak power of {pk:.4g} W is no pumping motor's "
-                             f"(50 W to 2 MW): check the unit (--power-unit)")
+        t, P, ang = _power_record(
+            t, P, raw("angle"), explicit("power", power_unit), col_units.get("angle"),
+            "--power-unit" if power_unit else f"{name} power unit", name, found)
         out.update(t_s=t, power_W=P, crank_angle_rad=ang)
     else:
         x, F = raw("position"), raw("load")
