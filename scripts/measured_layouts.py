@@ -36,8 +36,9 @@ def _rows(cols, delim=",", dec=False, nd=6):
     return "\n".join(out) + "\n"
 
 
-def card_layouts(x, F):
-    """name -> (file suffix, writer(path))"""
+def card_layouts(x, F, period_s=None):
+    """name -> (file suffix, writer(path)); with ``period_s`` [s] also a card with a time
+    column whose position axis is upside down (read back flipped: rodpump.measured.axis)."""
     n = len(x)
 
     def multi(p):
@@ -76,6 +77,10 @@ def card_layouts(x, F):
             {"units": {"position": "mm", "load": "kgf"}, "card": {
                 "position": list(x * 1e3), "load": list(F / 9.80665)}}))),
         "xlsx ft/kN": (".xlsx", xlsx),
+        **({"time + upside-down position in/lb": (".csv", lambda p: p.write_text(
+            "Time (s),Position (in),Load (lb)\n" + _rows(
+                [np.arange(n) * period_s / n, (np.nanmax(x) - x) / IN, F / LB])))}
+           if period_s else {}),
     }
 
 
@@ -129,12 +134,14 @@ def main(argv=None) -> int:
     from rodpump.diagnosis.api import builtin_model, diagnose_rows, prepare
     from rodpump.diagnosis.data import read_measurement
     from rodpump.errors import ParameterError
+    from rodpump.measured.axis import FLIP_BELOW, work_ratio
 
     df = load(a.data)
     rng = np.random.default_rng(a.seed)
     idx = rng.choice(len(df), size=min(a.n, len(df)), replace=False)
     models = {s: builtin_model(s) for s in ("card", "power")}
     res: dict = {}
+    ratios: list = []             # the cards' work ratio in time order (rodpump.measured.axis)
     t_start = time.time()
     with tempfile.TemporaryDirectory(prefix="rodpump-layouts-") as tmp:
         tmp = Path(tmp)
@@ -147,7 +154,9 @@ def main(argv=None) -> int:
                     x = np.asarray(r["meas_position_m"], float)
                     F = np.asarray(r["meas_load_N"], float)
                     ref_rec = {"position_m": x, "load_N": F}
-                    lays = card_layouts(x, F)
+                    period = 60.0 / float(r["spm"]) if np.isfinite(r["spm"]) else None
+                    lays = card_layouts(x, F, period)
+                    ratios.append(work_ratio(x, F))
                 else:
                     t = np.asarray(r["meas_power_t_s"], float)
                     P = np.asarray(r["meas_power_W"], float)
@@ -185,13 +194,22 @@ def main(argv=None) -> int:
               f"{acc:9.3f}")
         for er in e["errors"]:
             print(f"    refused: {er}")
+    rr = np.asarray(ratios)
+    axis = {"min": float(np.nanmin(rr)), "p1": float(np.nanpercentile(rr, 1)),
+            "below_0": int(np.sum(rr < 0)), "flipped_wrongly": int(np.sum(rr < -FLIP_BELOW)),
+            "recognised_if_flipped": float(np.mean(rr > FLIP_BELOW)), "n": int(rr.size)}
+    print(f"card work ratio in time order (axis check, flip below -{FLIP_BELOW:g}): min "
+          f"{axis['min']:.3f}, 1st percentile {axis['p1']:.3f}, {axis['below_0']} below 0, "
+          f"{axis['flipped_wrongly']} of {axis['n']} would be flipped wrongly; a flipped card "
+          f"is recognised in {axis['recognised_if_flipped']:.1%}")
     print(f"({len(idx)} samples of {a.data}, {time.time() - t_start:.0f} s)")
     if a.out:
         from rodpump.io import write_json
 
         Path(a.out).mkdir(parents=True, exist_ok=True)
         write_json(Path(a.out) / "measured_layouts.json",
-                   {"data": str(a.data), "n_samples": int(len(idx)), "layouts": res})
+                   {"data": str(a.data), "n_samples": int(len(idx)), "layouts": res,
+                    "card_work_ratio": axis})
     return 0
 
 

@@ -43,6 +43,10 @@ What a field file may look like (all of these are read):
 * a card record with more than one stroke (or a stroke and a bit): the last complete cycle,
   bottom to bottom, is the card (``meta["cycles_in_file"]``: the record's length in
   cycles).
+* a card with a time base whose position axis is upside down (the load higher while the
+  position falls: negative net work in time order, a sensor mounted the other way or depth
+  counted downwards) is flipped, with a note (:mod:`~rodpump.measured.axis`); without a time
+  base a card is read as written.
 
 Units: an override (``position_unit=`` ...) wins, then a unit in the column name, then a
 metadata line, then ``units="field"`` (in, lb) / ``"si"`` (m, N); with no unit anywhere the
@@ -67,6 +71,7 @@ The package, one module a step (all names below are importable from ``rodpump.me
 * :mod:`~rodpump.measured.interpret`: a table -> :class:`Measured` in SI, units given or
   guessed; :mod:`~rodpump.measured.headerless`: columns told from their values;
 * :mod:`~rodpump.measured.cycles`: stroke bottoms, the last complete cycle;
+  :mod:`~rodpump.measured.axis`: an upside-down position axis;
 * :mod:`~rodpump.measured.base`: :class:`Measured`, the table type, ``ACCEPTED``.
 """
 

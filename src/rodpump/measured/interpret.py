@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rodpump.errors import ParameterError
+from rodpump.measured.axis import flipped, upside_down
 from rodpump.measured.base import ACCEPTED, Measured, _Table
 from rodpump.measured.columns import _DOWNHOLE, _pick_columns, split_column_name
 from rodpump.measured.cycles import last_full_cycle
@@ -281,7 +282,24 @@ def _interpret(tb: _Table, name, source, units, position_unit, load_unit, time_u
                            explicit("load", load_unit), units, meta, stroke_m, unit_used,
                            guessed, notes, position_unit, load_unit)
         n_rec = len(x)
+        x0, F0, t0 = x, F, t
         x, F, t, n_cyc = last_full_cycle(x, F, t)
+        if "time" in cols or "index" in cols:        # the samples' time order is known
+            flip, ratio = upside_down(x, F, t)
+            if flip:
+                x, F, t, n_cyc = last_full_cycle(flipped(x0), F0, t0)
+                meta["position_axis"] = "upside down in the file: flipped"
+                notes.append(
+                    f"position axis taken as upside down (a sensor mounted the other way, or "
+                    f"depth counted downwards): in time order the load is higher while the "
+                    f"position falls, a net polished-rod work of {ratio:.2f} x stroke x load "
+                    f"range over the cycle, which no pumping unit gives; the position was "
+                    f"flipped (x -> top + bottom - x)")
+            elif ratio < 0:
+                notes.append(
+                    f"warning: in time order the card goes round anticlockwise (net "
+                    f"polished-rod work {ratio:.2f} x stroke x load range, too little to "
+                    f"say the position axis is upside down): read as written")
         if len(x) < n_rec:
             meta["cycles_in_file"] = round(n_rec / max(len(x) - 1, 1), 1)
             meta["cycle_used"] = "the last complete cycle (bottom to bottom)"
