@@ -52,7 +52,7 @@ class Diagnosis:
                 "confidence": self.confidence, "probabilities": self.probabilities,
                 "features": self.features, "source": self.source,
                 "valve_points": list(self.valve_points) if self.valve_points else None,
-                "threshold": self.threshold}
+                "threshold": self.threshold, **self.extra}
 
 
 _BUILTIN: dict = {}
@@ -127,12 +127,15 @@ def diagnose_rows(model, X) -> list[Diagnosis]:
 
 
 def predict(*, t_s=None, power_W=None, crank_angle_rad=None, position_m=None, load_N=None,
-            model=None, source: str | None = None) -> Diagnosis:
-    """Diagnose one cycle from the motor power curve or from a surface card.
+            model=None, source: str | None = None, card_kind: str = "auto") -> Diagnosis:
+    """Diagnose one cycle from the motor power curve or from a dynamometer card.
 
     Give ``t_s`` and ``power_W`` [s, W] (optionally ``crank_angle_rad``) for a power curve,
     or ``position_m`` and ``load_N`` [m, N] for a card.  ``model`` is a model object or path;
-    by default the built-in model of that source.
+    by default the built-in model of that source.  With the built-in models a card is
+    first told apart as a surface or a pump card (``card_kind`` "auto", or forced
+    "surface" / "pump": :mod:`rodpump.diagnosis.card_kind`), and a pump card is diagnosed
+    by the pump-card model over the nine common states; ``extra["card_kind"]`` says which.
 
     Examples
     --------
@@ -146,6 +149,8 @@ def predict(*, t_s=None, power_W=None, crank_angle_rad=None, position_m=None, lo
         source = "card" if position_m is not None else "power"
     if source not in SOURCES:
         raise ParameterError(f"source = {source!r} is not one of {', '.join(SOURCES)}")
+    if model is None and source == "card":
+        return _diagnose_card_routed(position_m, load_N, card_kind)
     if model is None:
         model = builtin_model(source)
     elif not hasattr(model, "predict_proba"):
@@ -157,3 +162,12 @@ def predict(*, t_s=None, power_W=None, crank_angle_rad=None, position_m=None, lo
     X = prepare(source, t_s=t_s, power_W=power_W, crank_angle_rad=crank_angle_rad,
                 position_m=position_m, load_N=load_N)
     return diagnose_rows(model, X)[0]
+
+
+def _diagnose_card_routed(position_m, load_N, card_kind="auto") -> Diagnosis:
+    """A card with the built-in model of its kind (surface or pump card, 9c's routing)."""
+    from rodpump.diagnosis.card_kind import diagnose_card
+
+    if position_m is None or load_N is None:
+        raise ParameterError("a card diagnosis needs position_m and load_N")
+    return diagnose_card(position_m, load_N, card_kind)[0]

@@ -377,6 +377,7 @@ def _cmd_predict(args) -> int:
 
     if args.source is not None:
         _check_source(args.source)
+    card_kind = _check_card_kind(args)
     kw = _reader_options(args)
     files = expand_inputs(args.inputs)
     models = {}
@@ -444,8 +445,12 @@ def _cmd_predict(args) -> int:
                 if m.source != src:
                     raise ParameterError(f"input {f!r} is a {src} record but --model diagnoses "
                                          f"from {m.source}")
-                X = prepare(src, **{k: v for k, v in rec.items() if k not in ("kind", "meta")})
-                d = diagnose_rows(m, X)[0]
+                if src == "card" and args.model is None:
+                    d, X = _predict_card_routed(rec, card_kind)
+                else:
+                    X = prepare(src, **{k: v for k, v in rec.items()
+                                        if k not in ("kind", "meta")})
+                    d = diagnose_rows(m, X)[0]
             except (KeyboardInterrupt, MemoryError):
                 raise
             except Exception as e:  # noqa: BLE001
@@ -466,6 +471,37 @@ def _cmd_predict(args) -> int:
         print(f"rodpump: error: {bad} of {len(rows)} inputs refused (each with its reason on "
               f"the output); {len(rows) - bad} diagnosed", file=sys.stderr)
     return 2 if bad else 0
+
+
+def _check_card_kind(args) -> str:
+    """``--card-kind`` checked (one line naming it, exit 2, when it is not allowed)."""
+    from rodpump.diagnosis.card_kind import check_card_kind
+
+    return check_card_kind(getattr(args, "card_kind", None))
+
+
+def _predict_card_routed(rec, card_kind):
+    """A card record with the built-in model of its kind (surface / pump card)."""
+    from rodpump.diagnosis.card_kind import diagnose_card
+
+    return diagnose_card(rec["position_m"], rec["load_N"], card_kind, rec.get("meta"))
+
+
+def _card_kind_line(extra) -> str:
+    """The text output's line saying which card kind was assumed and why."""
+    src = extra.get("card_kind_from")
+    if src == "test":
+        how = (f"by the card-kind test, p(pump card) = {extra['p_pump_card']:.2f}, lower load "
+               f"level {extra['lower_level_ratio']:.2f} of the range")
+    else:
+        how = {"given": "as given by --card-kind",
+               "file": "the file's columns name a downhole card"}.get(src, str(src))
+    line = f"card kind: {extra['card_kind']} card ({how})"
+    if extra["card_kind"] == "pump":
+        line += (f"; pump-card model, its answer {extra.get('pump_model_state')!s} "
+                 "(gas_lock is reported as gas_interference; rod_parting cannot be read "
+                 "from a pump card)")
+    return line
 
 
 def _samples_per_cycle(rec) -> float | None:
@@ -514,6 +550,8 @@ def _report(args, f, record, label, rec, d, X, src, rows) -> None:
             if not note.startswith(("position unit guessed", "load unit guessed",
                                     "power unit guessed", "time unit guessed")):
                 print(f"  note: {note}")
+        if d.extra.get("card_kind"):
+            print("  " + _card_kind_line(d.extra))
         if info.get("cycles_in_file"):
             print(f"  note: {info['cycles_in_file']:g} cycles in the file; the last "
                   f"complete one (bottom to bottom) was diagnosed")
@@ -640,6 +678,10 @@ def add_commands(sub, well_args) -> None:
                    "(e.g. 50 or '50 Hz')")
     p.add_argument("--stroke", help="stroke length of a card whose position is a fraction "
                    "or percent of the stroke (e.g. '86 in', '3.5 m')")
+    p.add_argument("--card-kind", default="auto", help="auto (default: a surface card or a "
+                   "pump (downhole) card, from the file's column names or the card's load "
+                   "levels and shape), surface or pump; pump cards go to the pump-card model "
+                   "(built-in models only)")
     p.add_argument("--json", action="store_true", help="one JSON object per input (a refused "
                    "input: {\"file\", \"error\"})")
     p.add_argument("--summary", metavar="FILE", help="also write one row per input to FILE "
