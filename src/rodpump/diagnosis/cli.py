@@ -245,7 +245,18 @@ def _plot(path, rec, d, X):
     fig = Figure(figsize=(6.4, 4.0), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
-    if d.source == "power":
+    if d.source == "known_well":
+        from rodpump.diagnosis.reference import align_to_reference
+
+        n = X.shape[1] // 2
+        ph = np.arange(n) / n
+        m_al, _ = align_to_reference(X[:1, :n], X[:1, n:])
+        ax.plot(ph, m_al[0] / 1e3, lw=1.0, label="measured (aligned)")
+        ax.plot(ph, X[0, n:] / 1e3, lw=1.2, label="normal cycle of the well (simulated)")
+        ax.set_xlabel("cycle phase from the bottom of the stroke [-]")
+        ax.set_ylabel("motor power [kW]")
+        ax.legend(fontsize=7)
+    elif d.source == "power":
         from rodpump.diagnosis.features import _lowpass
 
         p = X[0]
@@ -371,16 +382,29 @@ def _error_text(e, label) -> str:
             f"{str(e).splitlines()[0] if str(e) else ''} (a bug in rodpump)")
 
 
+def _known_well(args):
+    """``(model, reference)`` for ``--well SPEC`` (9k's known-well diagnosis), else None."""
+    if getattr(args, "well", None) is None:
+        return None
+    if args.source not in (None, "power"):
+        raise ParameterError(f"--well diagnoses power curves, not --source {args.source}")
+    from rodpump.diagnosis.reference import known_well_setup
+
+    return known_well_setup(args.well, args.model)
+
+
 def _cmd_predict(args) -> int:
     from rodpump.diagnosis.api import diagnose_rows, prepare
     from rodpump.diagnosis.data import read_measurements
 
     if args.source is not None:
         _check_source(args.source)
+    card_kind = _check_card_kind(args)
     kw = _reader_options(args)
     files = expand_inputs(args.inputs)
     models = {}
     rows = []
+    known = _known_well(args)
 
     def refused(f, record, e):
         label = f if record is None else f"{f} [{record}]"
@@ -438,14 +462,27 @@ def _cmd_predict(args) -> int:
             label = f if record is None else f"{f} [{record}]"
             try:
                 src = rec["kind"]
+                if known is not None and src != "power":
+                    raise ParameterError(f"input {str(f)!r} is a {src} record; --well "
+                                         "diagnoses power curves")
+                if known is not None:
+                    models.setdefault(src, known[0])
                 if src not in models:
                     models[src] = _load_model(args.model, src if args.model is None else None)
                 m = models[src]
-                if m.source != src:
+                if m.source != src and known is None:
                     raise ParameterError(f"input {f!r} is a {src} record but --model diagnoses "
                                          f"from {m.source}")
-                X = prepare(src, **{k: v for k, v in rec.items() if k not in ("kind", "meta")})
-                d = diagnose_rows(m, X)[0]
+                if src == "card" and args.model is None:
+                    d, X = _predict_card_routed(rec, card_kind)
+                else:
+                    X = prepare(src, **{k: v for k, v in rec.items()
+                                        if k not in ("kind", "meta")})
+                    if known is not None:
+                        from rodpump.diagnosis.reference import known_well_rows
+
+                        X = known_well_rows(X, known[1])
+                    d = diagnose_rows(m, X)[0]
             except (KeyboardInterrupt, MemoryError):
                 raise
             except Exception as e:  # noqa: BLE001
@@ -466,6 +503,37 @@ def _cmd_predict(args) -> int:
         print(f"rodpump: error: {bad} of {len(rows)} inputs refused (each with its reason on "
               f"the output); {len(rows) - bad} diagnosed", file=sys.stderr)
     return 2 if bad else 0
+
+
+def _check_card_kind(args) -> str:
+    """``--card-kind`` checked (one line naming it, exit 2, when it is not allowed)."""
+    from rodpump.diagnosis.card_kind import check_card_kind
+
+    return check_card_kind(getattr(args, "card_kind", None))
+
+
+def _predict_card_routed(rec, card_kind):
+    """A card record with the built-in model of its kind (surface / pump card)."""
+    from rodpump.diagnosis.card_kind import diagnose_card
+
+    return diagnose_card(rec["position_m"], rec["load_N"], card_kind, rec.get("meta"))
+
+
+def _card_kind_line(extra) -> str:
+    """The text output's line saying which card kind was assumed and why."""
+    src = extra.get("card_kind_from")
+    if src == "test":
+        how = (f"by the card-kind test, p(pump card) = {extra['p_pump_card']:.2f}, lower load "
+               f"level {extra['lower_level_ratio']:.2f} of the range")
+    else:
+        how = {"given": "as given by --card-kind",
+               "file": "the file's columns name a downhole card"}.get(src, str(src))
+    line = f"card kind: {extra['card_kind']} card ({how})"
+    if extra["card_kind"] == "pump":
+        line += (f"; pump-card model, its answer {extra.get('pump_model_state')!s} "
+                 "(gas_lock is reported as gas_interference; rod_parting cannot be read "
+                 "from a pump card)")
+    return line
 
 
 def _samples_per_cycle(rec) -> float | None:
@@ -514,6 +582,8 @@ def _report(args, f, record, label, rec, d, X, src, rows) -> None:
             if not note.startswith(("position unit guessed", "load unit guessed",
                                     "power unit guessed", "time unit guessed")):
                 print(f"  note: {note}")
+        if d.extra.get("card_kind"):
+            print("  " + _card_kind_line(d.extra))
         if info.get("cycles_in_file"):
             print(f"  note: {info['cycles_in_file']:g} cycles in the file; the last "
                   f"complete one (bottom to bottom) was diagnosed")
@@ -640,10 +710,19 @@ def add_commands(sub, well_args) -> None:
                    "(e.g. 50 or '50 Hz')")
     p.add_argument("--stroke", help="stroke length of a card whose position is a fraction "
                    "or percent of the stroke (e.g. '86 in', '3.5 m')")
+    p.add_argument("--card-kind", default="auto", help="auto (default: a surface card or a "
+                   "pump (downhole) card, from the file's column names or the card's load "
+                   "levels and shape), surface or pump; pump cards go to the pump-card model "
+                   "(built-in models only)")
     p.add_argument("--json", action="store_true", help="one JSON object per input (a refused "
                    "input: {\"file\", \"error\"})")
     p.add_argument("--summary", metavar="FILE", help="also write one row per input to FILE "
                    "(CSV, or JSON when FILE ends with .json)")
     p.add_argument("--plot", nargs="?", const=".", metavar="DIR",
                    help="write INPUT-diagnosis.png (valve points marked) to DIR (default .)")
+    p.add_argument("--well", metavar="SPEC",
+                   help="the well's design (a preset name or a well file, as --preset / "
+                   "--params): diagnose against the simulated normal cycle of that well "
+                   "(known-well model; power curves only; docs/diagnosis.md 'Known-well "
+                   "diagnosis')")
     p.set_defaults(func=_cmd_predict)
