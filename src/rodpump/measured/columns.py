@@ -67,8 +67,21 @@ def _fold(s: str) -> str:
 
 
 def split_column_name(col: str) -> tuple[str, str | None]:
-    """``'Position (in)'`` -> ``('position', 'in')``; ``'load_lb'`` -> ``('load', 'lb')``;
-    ``'Load, lbs'`` -> ``('load', 'lbs')``; ``'PRL'`` -> ``('prl', None)``."""
+    """A header cell -> its normalised name and the unit written in it.
+
+    ``'Position (in)'`` -> ``('position', 'in')``; ``'load_lb'`` -> ``('load', 'lb')``;
+    ``'Load, lbs'`` -> ``('load', 'lbs')``; ``'PRL'`` -> ``('prl', None)``;
+    ``'SurfacePosition [ft]'`` -> ``('surface_position', 'ft')``.
+
+    Parameters
+    ----------
+    col : str  The cell as written (quotes, brackets, camelCase and accents allowed).
+
+    Returns
+    -------
+    (name, unit) : the name in lower case with words joined by ``_`` (Latin accents folded),
+    and the unit as written (see :func:`~rodpump.measured.units.canonical_unit`) or None.
+    """
     c = str(col).strip().strip('"').strip("'").strip()
     m = re.match(r"^(.*?)\s*[\[(]\s*([^\])]*?)\s*[\])]\s*$", c)
     if m:
@@ -185,8 +198,26 @@ _COLUMN_QUANTITIES = ("position", "load", "time", "power", "angle")
 
 
 def parse_columns(spec: str | None, opt: str = "--columns") -> dict | None:
-    """``"position=2,load=3"`` / ``"time=Zeit,power=Kanal 2"`` -> ``{"position": 2, ...}``
-    (1-based column numbers or header names)."""
+    """The ``--columns`` option: which column is which quantity.
+
+    Parameters
+    ----------
+    spec : str or None  ``"position=2,load=3"`` or ``"time=Zeit,power='Kanal 2'"``: 1-based
+        column numbers or header names; quantities position (x), load (f), time (t), power
+        (p), angle.
+    opt : str  The option's name in refusals.
+
+    Returns
+    -------
+    dict or None
+        ``{"position": 2, "load": 3}`` (numbers as int, names as str); None for None or an
+        empty spec.
+
+    Raises
+    ------
+    ParameterError
+        A part that is no ``QUANTITY=COLUMN``, an unknown quantity, no column, a number < 1.
+    """
     if spec is None:
         return None
     out: dict = {}

@@ -14,6 +14,16 @@ def stroke_bottoms(position) -> np.ndarray:
     2 % of the stroke of the lowest sample, so that a record cut on its way down does not
     make a bottom); noise and small dips near the top or bottom do not count.  Missing
     samples (NaN) are skipped.
+
+    Parameters
+    ----------
+    position : array_like  Polished-rod position [m] (any unit; only its range matters).
+
+    Returns
+    -------
+    ndarray of int
+        Sample indices of the bottoms, in order (empty for fewer than 4 finite samples or
+        no stroke).
     """
     x = np.asarray(position, dtype=float)
     ok = np.isfinite(x)
@@ -53,6 +63,12 @@ def last_full_cycle(position, load, t=None):
     from the second-to-last bottom to the last one are returned (the closing sample
     included); otherwise (and for a record of about one cycle: at most 6 % longer than
     the cycle found, e.g. one started just before a bottom) the record unchanged.
+
+    Parameters
+    ----------
+    position : array_like  Polished-rod position [m].
+    load : array_like  Polished-rod load [N].
+    t : array_like, optional  Sample times [s].
 
     Returns
     -------

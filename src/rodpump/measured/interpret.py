@@ -279,8 +279,8 @@ def _interpret(tb: _Table, name, source, units, position_unit, load_unit, time_u
     else:
         x, F = raw("position"), raw("load")
         x, F = _card_units(name, x, F, explicit("position", position_unit),
-                           explicit("load", load_unit), units, meta, stroke_m, unit_used,
-                           guessed, notes, position_unit, load_unit)
+                           explicit("load", load_unit), units, stroke_m, position_unit,
+                           load_unit, found)
         n_rec = len(x)
         x0, F0, t0 = x, F, t
         x, F, t, n_cyc = last_full_cycle(x, F, t)
@@ -314,9 +314,31 @@ def _interpret(tb: _Table, name, source, units, position_unit, load_unit, time_u
     return Measured(**out)
 
 
-def _card_units(name, x, F, xu, Fu, units, meta, stroke_m, unit_used, guessed, notes,
-                position_unit, load_unit):
-    """Position and load in SI from the units given, declared or guessed (see module doc)."""
+def _card_units(name: str, x: np.ndarray, F: np.ndarray, xu: str | None, Fu: str | None,
+                units: str | None, stroke_m: float | None, position_unit: str | None,
+                load_unit: str | None, found: _Found) -> tuple[np.ndarray, np.ndarray]:
+    """A card's position and load in SI from the units given, declared or guessed.
+
+    Parameters
+    ----------
+    name : str  The file in refusals.
+    x, F : ndarray  Position and load as written.
+    xu, Fu : str or None  Their units (override, header or metadata line), or None.
+    units : {"field", "si"} or None  The file's or the caller's system for the rest.
+    stroke_m : float or None  The stroke [m] given by the caller (a fraction / percent
+        position is scaled by it, or by a ``Stroke`` line; a stroke line also picks the unit).
+    position_unit, load_unit : str or None  The caller's overrides (for the refusals' names).
+    found : _Found  The record's units, guesses and notes (updated).
+
+    Returns
+    -------
+    (position_m, load_N) : ndarrays [m], [N].  An unstated position unit is guessed from the
+    range (<= 9 m, 9-400 in, 400-12000 mm, exactly 0-1 a fraction of the stroke), a load unit
+    from the peak and the position's system (lb / klb beside inches, N / kN beside metres);
+    guesses are recorded and explained, impossible strokes or loads get a ``warning:`` note.
+    """
+    meta, notes = found.meta, found.notes
+    guessed, unit_used = found.guessed, found.unit_used
     stroke = stroke_m or meta.get("stroke_m")
     fin = np.isfinite(x)
     rng = float(np.ptp(x[fin])) if fin.any() else 0.0

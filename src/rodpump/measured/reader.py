@@ -77,7 +77,26 @@ def read_measured_all(path, *, source: str | None = None, units: str | None = No
     ``errors="keep"`` puts a record's :class:`ParameterError` in its place (attribute
     ``record``) instead of raising it; ``both=True`` (and no ``source``) gives a file holding
     a card and the motor power (time, position, load, power columns) as two records, the
-    card and the power curve."""
+    card and the power curve.
+
+    Parameters
+    ----------
+    path, source, units, position_unit, load_unit, time_unit, power_unit, sample_rate_Hz,
+    stroke_m, what, columns
+        As :func:`read_measured` (``sample_rate_Hz`` [Hz], ``stroke_m`` [m]).
+    errors : {"raise", "keep"}  A refused record raises, or stands in the list.
+    both : bool  A card and a power curve from one table when it holds both.
+
+    Returns
+    -------
+    list of Measured (or ParameterError with ``errors="keep"``), in file order.
+
+    Raises
+    ------
+    ParameterError
+        The file itself is refused (missing, too large, unreadable, an unknown container,
+        a bad option value), or a record is with ``errors="raise"``.
+    """
     if source not in (None, "card", "power"):
         raise ParameterError(f"--source = {source!r} is not one of card, power")
     if units not in (None, "si", "field"):

@@ -43,9 +43,19 @@ _DIM = {"position": "m", "load": "N", "time": "s", "power": "W", "angle": "rad"}
 
 
 def canonical_unit(unit: str | None) -> str | None:
-    """A unit as written in a file (``"lbs"``, ``"KN"``, ``"inches"``) -> its
-    :mod:`rodpump.units` name (``"lb"``, ``"kN"``, ``"in"``), or ``"%"`` / ``"frac"``
-    (of the stroke); unknown spellings are returned stripped."""
+    """A unit as written in a file -> its :mod:`rodpump.units` name.
+
+    Parameters
+    ----------
+    unit : str or None  As written: ``"lbs"``, ``"KN"``, ``"inches"``, ``"Вт"``, ``"千瓦"``.
+
+    Returns
+    -------
+    str or None
+        ``"lb"``, ``"kN"``, ``"in"``, ``"W"``, ``"kW"``; ``"%"`` / ``"frac"`` for a position
+        as a percent / fraction of the stroke; an unknown spelling stripped (the conversion
+        then names it); None for None.
+    """
     if unit is None:
         return None
     u = unit.strip().strip(".")
