@@ -125,6 +125,39 @@ def errors(p_pump, d, thr=0.5):
     return rep
 
 
+def end_to_end(p_pump, d, thr=0.5):
+    """Nine-state answers on the test cards: routed by the test, or forced to one model.
+
+    Macro recall of the best state (argmax) and coverage (answered, not "uncertain") per
+    card kind; pump cards over the eight states a pump card shows (not rod parting)."""
+    from rodpump.analysis.diagnose import pump_card_model
+    from rodpump.diagnosis.api import builtin_model, diagnose_rows
+    from rodpump.diagnosis.card_kind import COMMON_STATES, to_common_states
+    from rodpump.diagnosis.model import UNCERTAIN
+
+    nine = np.isin(d["state"], COMMON_STATES)
+    rows = d["row"][nine]
+    surf = diagnose_rows(builtin_model("card"), rows)
+    pump = [to_common_states(x) for x in diagnose_rows(pump_card_model(), rows)]
+    routed = [pu if p >= thr else su for p, su, pu in zip(p_pump[nine], surf, pump,
+                                                           strict=True)]
+    y, kind = d["state"][nine], d["kind"][nine]
+    rep = {}
+    for k in np.unique(kind):
+        m = kind == k
+        r = {}
+        for name, ans in (("routed (auto)", routed), ("surface model", surf),
+                          ("pump-card model", pump)):
+            a = [ans[i] for i in np.nonzero(m)[0]]
+            best = np.array([x.best_state for x in a])
+            rec = {s: float(np.mean(best[y[m] == s] == s)) for s in np.unique(y[m])}
+            r[name] = {"macro_recall": float(np.mean(list(rec.values()))),
+                       "coverage": float(np.mean([x.state != UNCERTAIN for x in a])),
+                       "recall": rec}
+        rep[str(k)] = {"n": int(m.sum()), **r}
+    return rep
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--train-dir", required=True)
@@ -188,6 +221,11 @@ def main(argv=None):
         q = (te["lev"][:, 0] < thr).astype(float)
         rep["physical_rule_alone"][f"lower_level_ratio < {thr}"] = errors(q, te)
     rep["refused_cards"] = {"train": int(tr["refused"]), "test": int(te["refused"])}
+    rep["end_to_end_nine_states"] = end_to_end(p, te)
+    for k, v in rep["end_to_end_nine_states"].items():
+        print(f"end to end, {k} cards (n {v['n']}): " + ", ".join(
+            f"{nm} {v[nm]['macro_recall']:.3f} (coverage {v[nm]['coverage']:.2f})"
+            for nm in ("routed (auto)", "surface model", "pump-card model")))
     Path(args.report).parent.mkdir(parents=True, exist_ok=True)
     Path(args.report).write_text(json.dumps(rep, indent=1) + "\n")
     for k, v in rep["test"].items():
