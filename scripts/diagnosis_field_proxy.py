@@ -81,7 +81,7 @@ def plunger_motion(rng, n=N_FINE, S=None):
     a2 = rng.uniform(-0.04, 0.04)           # unit geometry: the strokes are not symmetric
     x = S * (0.5 - 0.5 * np.cos(2 * np.pi * t) + a2 * (1 - np.cos(4 * np.pi * t)) / 2)
     x = (x - x.min()) / np.ptp(x) * S
-    v = np.gradient(x, t)
+    v = (np.roll(x, -1) - np.roll(x, 1)) * n / 2      # periodic central difference
     return t, x, v, S
 
 
@@ -138,7 +138,9 @@ def textbook_cards(state, rng):
     F_o = rng.uniform(5e3, 60e3)
     W_rf = F_o * rng.uniform(0.5, 2.5)
     alpha = rng.uniform(0.02, 0.15)                 # S omega^2 / (2 g)
-    a = -alpha * G * np.cos(2 * np.pi * t)          # rigid-rod acceleration [m/s^2]
+    # rigid-rod acceleration [m/s^2]: d2/dt2 of S/2 (1 - cos w t) = (S w^2 / 2) cos w t,
+    # upward at the bottom (the load above the static one), downward at the top
+    a = alpha * G * np.cos(2 * np.pi * t)
     fric = rng.uniform(0.0, 0.05) * W_rf * np.tanh(v / (0.05 * np.max(np.abs(v))))
     W_r = W_rf / 0.873                              # in air (steel in water-like fluid)
     if state == "rod_parting":

@@ -88,6 +88,13 @@ def test_surface_card_is_the_pump_card_plus_rod_weight_and_stretch():
     rest = Fs - Fp - p["W_rf_over_F_o"] * p["F_o"]
     W_rf = p["W_rf_over_F_o"] * p["F_o"]
     assert np.max(np.abs(rest)) <= W_rf * (p["accel_factor"] / 0.873 + 0.05) + 1e-6
+    # the rods accelerate upward at the bottom of the stroke and downward at the top
+    # (x = S/2 (1 - cos w t)): the inertial load is positive at the bottom, negative at the top
+    # (at the dead centres the rods are at rest: no friction, the inertia alone)
+    i_bot, i_top = int(np.argmin(xp)), int(np.argmax(xp))
+    m_a = p["accel_factor"] * W_rf / 0.873
+    assert rest[i_bot] == pytest.approx(m_a, rel=1e-3)
+    assert rest[i_top] == pytest.approx(-m_a, rel=1e-3)
 
 
 def test_field_record_is_100_to_250_samples():

@@ -219,9 +219,14 @@ def pump_card_row(position_m, load_N) -> np.ndarray:
                              f"{F.size} samples)")
     ok = np.isfinite(x) & np.isfinite(F)
     x, F = x[ok], F[ok]
+    # time order forward: a pump (and a polished rod) does positive work over the cycle,
+    # so a card whose samples enclose a negative area was stored backwards
+    if x.size > 2 and np.sum(0.5 * (F + np.roll(F, -1)) * (np.roll(x, -1) - x)) < 0:
+        x, F = x[::-1], F[::-1]
     try:
-        card_row(x, F)
+        plain = card_row(x, F)
     except ParameterError as e:
+        plain = None
         # a pump card recorded from a dead centre may jump in load between its last and
         # first samples (the valves act there); it is a full cycle when the POSITION comes
         # back to its start.  A partial stroke stays refused.
@@ -230,7 +235,12 @@ def pump_card_row(position_m, load_N) -> np.ndarray:
         if not ("does not close" in str(e) and sx > 0 and min(
                 abs(x[-1] - x[0]), abs(np.median(x[-k:]) - np.median(x[:k]))) < 0.05 * sx):
             raise
-    return card_row(*mid_upstroke_start(x, F))
+    try:
+        return card_row(*mid_upstroke_start(x, F))
+    except ParameterError:
+        if plain is None:
+            raise
+        return plain
 
 
 def to_common_states(d):
