@@ -1,7 +1,8 @@
 """Property-based tests of the measured-file reader: whatever a file holds, reading it (and
 turning it into a model input) gives either a result or one ParameterError line, never a
 traceback; tables written with any delimiter, header spelling and unit read back to the
-values written; headerless tables of physical cards get physically sound unit guesses."""
+values written; headerless tables of physical cards get physically sound unit guesses;
+cards with a time column read back the right way up, written upside down or not."""
 
 from __future__ import annotations
 
@@ -304,3 +305,34 @@ def test_damaged_binary_files_are_refused_in_one_line(tmp_path, magic, rest):
     f = tmp_path / "f.bin"
     f.write_bytes(magic + rest)
     _read_and_prepare(f)
+
+
+@SETTINGS
+@given(card=cards(), flip=st.booleans(), pu=st.sampled_from(["in", "m", "ft", "mm"]),
+       lu=st.sampled_from(["lb", "kN", "klb", "N"]), cycles=st.sampled_from([1.0, 2.5, 3.2]),
+       start=st.floats(0.0, 0.99), period=st.floats(3.0, 20.0), offset=st.floats(0.0, 2.0))
+def test_upside_down_cards_with_time_are_flipped_back_and_only_they(tmp_path, card, flip, pu,
+                                                                   lu, cycles, start, period,
+                                                                   offset):
+    """A physical card with a time column reads back the right way up whether its position
+    axis was written upside down (then with a note) or not (then untouched)."""
+    x1, F1 = card
+    n = len(x1)
+    k = int(start * n)
+    m_ = int(cycles * n)
+    x = np.resize(np.roll(x1, -k), m_) + offset
+    F = np.resize(np.roll(F1, -k), m_)
+    t = np.arange(m_) * period / n
+    xf = (x.max() + x.min() - x) if flip else x          # depth counted down over the range
+    f = tmp_path / "c.csv"
+    f.write_text(f"Time (s),Position ({pu}),Load ({lu})\n" + "\n".join(
+        f"{a:.9g},{b / POS_UNITS[pu]:.9g},{c / LOAD_UNITS[lu]:.9g}"
+        for a, b, c in zip(t, xf, F, strict=True)) + "\n")
+    m = read_measured(f)
+    assert ("position_axis" in m.meta) == flip
+    assert any("upside down" in s for s in m.meta.get("notes", [])) == flip
+    xr, Fr = m.position_m, m.load_N
+    i0 = int(np.argmin(np.abs(x - xr[0]) + np.abs(F - Fr[0]) / np.ptp(F)))
+    np.testing.assert_allclose(xr, x[i0:i0 + len(xr)], rtol=1e-6, atol=1e-7 * x.max())
+    np.testing.assert_allclose(Fr, F[i0:i0 + len(Fr)], rtol=1e-6)
+    assert len(xr) >= n - 2
