@@ -25,9 +25,14 @@ rebuild them and nobody edits them by hand:
    chosen on the development sets (/work/data/dev-*: the same seeds 9 / 10 generated from an
    earlier main, 3ca9ef2, before the population changes of 80ad7cc / 06556d0), never on the
    held-out set of step 2;
-4. the same with ``--source card --states <the nine common states> --min-coverage 0.98``:
-   the card model (at 0.95 its abstention threshold, 0.44, left seed-default's normal card
-   "uncertain"; at 0.98 it is 0.35);
+4. the same with ``--source card --states <the nine common states> --min-coverage 0.98
+   --extra-data WORK/fast-31.pkl``: the card model (at 0.95 its abstention threshold, 0.44,
+   left seed-default's normal card "uncertain"; at 0.98 it is 0.35), trained also on the
+   near-resonant wells (N/N_0 0.3-0.5, which the default population hardly draws: 3 of
+   2000 final-train wells above 0.30) that ``scripts/diagnosis_fast_wells.py --out
+   WORK/fast-31.pkl --wells 200 --seed 31`` simulates first (``--card-fast-wells 0``: none;
+   chosen on a split by well of final-train plus another fast set, seed 32: held-out fast
+   wells 0.249 -> 0.560, held-out final-train wells 0.843 -> 0.840);
 5. ``rodpump diagnose evaluate --data WORK/test`` of both models -> docs/diagnosis/heldout-*/
    (metrics.json, confusion.png), and the power model again on the nine common states only;
 6. scripts/diagnosis_presets.py (the presets, normal and faulty, through the new models)
@@ -84,6 +89,9 @@ def main():
                     help="the models answer at least this share (abstention)")
     ap.add_argument("--min-coverage-card", type=float, default=0.98,
                     help="the same for the card model")
+    ap.add_argument("--card-fast-wells", type=int, default=200, help="near-resonant wells "
+                    "(scripts/diagnosis_fast_wells.py, seed 31) added to the card model's "
+                    "training set (0: none)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--workdir", default="/tmp/rodpump-builtin")
     ap.add_argument("--train-dir", help="use this existing training set instead of step 1")
@@ -112,9 +120,22 @@ def main():
              "--source", "power", "--kind", a.power_kind, "--augment", a.augment_power,
              "--seed", a.seed, "--min-coverage", a.min_coverage, *extra])
     if "card" not in skip:
+        fast = []
+        if a.card_fast_wells > 0:
+            fp = work / f"fast-31-{a.card_fast_wells}.pkl"
+            if not fp.is_file():
+                work.mkdir(parents=True, exist_ok=True)
+                cmd = [sys.executable, str(ROOT / "scripts/diagnosis_fast_wells.py"),
+                       "--out", str(fp), "--wells", str(a.card_fast_wells), "--seed", "31"]
+                print(time.strftime("%H:%M:%S"), "$", " ".join(cmd[1:]), file=sys.stderr,
+                      flush=True)
+                env = dict(os.environ)
+                env["PYTHONPATH"] = str(ROOT / "src") + os.pathsep + env.get("PYTHONPATH", "")
+                subprocess.run(cmd, check=True, env=env)
+            fast = ["--extra-data", fp]
         run(["diagnose", "train", "--data", train, "--out", models / "card.json.gz",
              "--source", "card", "--kind", a.kind, "--augment", a.augment_card, "--seed", a.seed,
-             "--min-coverage", a.min_coverage_card, "--states", COMMON])
+             "--min-coverage", a.min_coverage_card, "--states", COMMON, *fast])
     if "evaluate" not in skip:
         docs = Path(a.docs)
         run(["diagnose", "evaluate", "--model", models / "power.json.gz", "--data", test,

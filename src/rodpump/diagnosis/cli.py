@@ -78,11 +78,16 @@ GRIDS = {
 
 
 def train(data, out, source="power", kind="svm", states=None, augment=1, signals="measured",
-          grid="quick", min_coverage=0.9, seed=0, log=None, epochs=40):
+          grid="quick", min_coverage=0.9, seed=0, log=None, epochs=40, extra_data=None):
     """What ``rodpump diagnose train`` does (also used by scripts/train_builtin_models.py).
 
     Returns the fitted :class:`~rodpump.diagnosis.model.DiagnosticModel` (written to
-    ``out``) and, with ``kind="best"``, the CV scores of the candidates in its metadata."""
+    ``out``) and, with ``kind="best"``, the CV scores of the candidates in its metadata.
+
+    ``extra_data`` (``--extra-data``, training only, off by default): a further labelled
+    set (a dataset folder or a pickle of sample dicts, e.g. the near-resonant wells of
+    ``scripts/diagnosis_fast_wells.py``) whose samples (of ``states``) join the training
+    samples, augmented alike; its wells stay whole in the CV folds."""
     from rodpump.diagnosis import data as D
     from rodpump.diagnosis.model import fit_model, manifest_hash, save
 
@@ -110,6 +115,7 @@ def train(data, out, source="power", kind="svm", states=None, augment=1, signals
                              "[0, 1]")
     samples = _select_states(D.load_samples(data), states)
     n_set = len(samples)
+    extra = _extra_samples(extra_data, states)
     if n_set < 10:
         raise ParameterError(f"--data = {str(data)!r} has {n_set} samples; at least 10 are "
                              "needed to train")
@@ -121,6 +127,11 @@ def train(data, out, source="power", kind="svm", states=None, augment=1, signals
                                  "--signals measured")
         log(f"rodpump: {augment - 1} further field measurement(s) of each of {n_set} samples")
         samples = D.augmented(samples, augment, seed=seed, progress=log)
+    if extra is not None:
+        log(f"rodpump: {len(extra)} samples of --extra-data {extra_data} added to the "
+            "training samples")
+        samples = (D.augmented(samples, 1) if augment <= 1 else samples) + \
+            D.augmented(extra, augment, seed=seed + 1, progress=log)
     X, y, g, refused = _inputs_checked(samples, src, measured)
     if refused:
         log(f"rodpump: {len(refused)} of {len(samples)} records refused by the input checks "
@@ -130,7 +141,11 @@ def train(data, out, source="power", kind="svm", states=None, augment=1, signals
     man = {"training_set": str(data), "training_manifest_sha256": mh,
            "n_records": int(len(y)), "n_refused": len(refused), "refused": refused[:20],
            "training_options": {"states": states, "augment": augment, "signals": signals,
-                                "grid": grid, "seed": seed, "min_coverage": min_coverage}}
+                                "grid": grid, "seed": seed, "min_coverage": min_coverage,
+                                "extra_data": None if extra is None else str(extra_data)}}
+    if extra is not None:
+        man["extra_data_manifest_sha256"] = manifest_hash(extra)
+        man["extra_data_samples"] = len(extra)
     try:
         from rodpump.dataset import read_manifest
 
@@ -165,13 +180,31 @@ def train(data, out, source="power", kind="svm", states=None, augment=1, signals
     return m
 
 
+def _extra_samples(extra_data, states):
+    """``--extra-data``: the samples of a further labelled set (of ``states``), or None."""
+    from rodpump.diagnosis import data as D
+
+    if extra_data is None:
+        return None
+    try:
+        ex = _select_states(D.load_samples(extra_data), states, "--states (in --extra-data)")
+    except ParameterError as e:
+        raise ParameterError(str(e).replace("--data =", "--extra-data =")) from None
+    ex = D.augmented(ex, 1)
+    if not ex:
+        raise ParameterError(f"--extra-data = {str(extra_data)!r} has no sample of the "
+                             "states trained")
+    return ex
+
+
 def _cmd_train(args) -> int:
     def log(s):
         print(s, file=sys.stderr, flush=True)
 
     m = train(args.data, args.out, source=args.source, kind=args.kind, states=args.states,
               augment=args.augment, signals=args.signals, grid=args.grid,
-              min_coverage=args.min_coverage, seed=args.seed, log=log, epochs=args.epochs)
+              min_coverage=args.min_coverage, seed=args.seed, log=log, epochs=args.epochs,
+              extra_data=getattr(args, "extra_data", None))
     md = m.metadata
     print(f"{m.source} {m.kind}: CV balanced accuracy by well {md['cv_balanced_accuracy']:.3f}, "
           f"abstention threshold {md['abstention']['threshold']:.2f} (coverage "
@@ -671,6 +704,9 @@ def add_commands(sub, well_args) -> None:
     t.add_argument("--min-coverage", type=float, default=0.9, help="abstention answers at "
                    "least this fraction of the out-of-fold samples (default 0.9)")
     t.add_argument("--seed", type=int, default=0, help="seed of the augmentation")
+    t.add_argument("--extra-data", help="training only: a further labelled set (folder or "
+                   ".pkl of samples, e.g. the near-resonant wells of "
+                   "scripts/diagnosis_fast_wells.py) added to --data (default: none)")
     t.set_defaults(func=_cmd_train)
 
     e = dsub.add_parser("evaluate", help="metrics and confusion matrix of a model on a set")
