@@ -220,8 +220,8 @@ def _interpret(tb: _Table, name, source, units, position_unit, load_unit, time_u
         if kind == "card" and any(set(split_column_name(header[cols[q]])[0].split("_"))
                                   & _DOWNHOLE for q in ("position", "load") if q in cols):
             meta["downhole_card"] = True
-            notes.append("warning: the columns are named as a downhole (pump) card; the "
-                         "card diagnosis is trained on surface (polished-rod) cards")
+            notes.append("note: the columns are named as a downhole (pump) card; `diagnose "
+                         "predict` diagnoses it as a pump card (--card-kind to override)")
     declared = meta.pop("units_declared", None)
     if declared is not None and units is None:
         if declared in ("field", "english", "imperial", "us", "oilfield", "in/lb", "in, lb",
