@@ -4,12 +4,16 @@
         [--out src/rodpump/analysis/models/pump_card.json.gz]
         [--report docs/analysis/pump-card-model.json] [--test-fraction 0.25] [--seed 0]
 
-DATASET_DIR is a ``rodpump.dataset`` folder; the shipped model was trained on the one that
+DATASET_DIR is a ``rodpump.dataset`` folder; the shipped model (issue 9c, this stop) was
+trained on the final training set of the built-in models,
 
-    rodpump dataset generate --n 3000 --seed 901 --out DATASET_DIR
+    rodpump dataset generate --n 8000 --seed 9 --per-well 4 --out DATASET_DIR
+    python scripts/train_pump_card_model.py --data DATASET_DIR --min-coverage 0.95
 
-makes (every state of rodpump.states on the random well population, 4 samples a well,
-the field measurement model on).  Nothing here is new machine learning: it is
+(every state of rodpump.states on the random well population, 4 samples a well, the field
+measurement model on; its wells split 75 / 25 % into training and held-out wells here;
+earlier: a 3000-sample set of seed 901 of an older population, which read the pump cards
+of the new population's held-out wells at 0.73 and answered 44 % of them).  Nothing here is new machine learning: it is
 rodpump.diagnosis's card pipeline (its features and ``fit_model``: SVM with
 hyperparameters chosen by cross-validation grouped by well, abstention threshold from
 out-of-fold probabilities) applied to *pump* cards instead of surface cards.
@@ -91,6 +95,8 @@ def main(argv=None):
     ap.add_argument("--report", default=str(ROOT / "docs/analysis/pump-card-model.json"))
     ap.add_argument("--test-fraction", type=float, default=0.25)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--min-coverage", type=float, default=0.0, help="the abstention answers "
+                    "at least this share of the out-of-fold cards (the shipped model: 0.95)")
     args = ap.parse_args(argv)
 
     from rodpump.analysis.diagnose import mid_upstroke_start
@@ -139,8 +145,9 @@ def main(argv=None):
     wt = np.concatenate([well[~test], well[tr_a]])
     print(f"  training on {int((~test).sum())} stored + {int(tr_a.sum())} analysed pump cards",
           file=sys.stderr)
-    model = fit_model(Xt, yt, wt, source="card", kind="svm",
-                      groups=GROUPS, progress=lambda s: print("  " + s, file=sys.stderr))
+    model = fit_model(Xt, yt, wt, source="card", kind="svm", groups=GROUPS,
+                      min_coverage=args.min_coverage,
+                      progress=lambda s: print("  " + s, file=sys.stderr))
     print(f"  fitted in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
 
     def score(rows, truth):
