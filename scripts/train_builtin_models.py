@@ -2,8 +2,8 @@
 
     PYTHONPATH=src nice -n 10 python scripts/train_builtin_models.py [--n-train 5000]
         [--n-test 1000] [--seed 9] [--workdir /tmp/rodpump-builtin] [--workers 2]
-        [--power-kind cnn] [--kind svm] [--augment-power 3] [--augment-card 3] [--epochs 40]
-        [--train-dir DIR --test-dir DIR]
+        [--power-kind cnn] [--power-merge pump] [--kind svm] [--augment-power 3]
+        [--augment-card 3] [--epochs 40] [--train-dir DIR --test-dir DIR] [--skip STEPS]
 
 The shipped files are made by exactly these commands (printed as they run), so anyone can
 rebuild them and nobody edits them by hand:
@@ -18,21 +18,33 @@ rebuild them and nobody edits them by hand:
    another seed, so other wells (depths, strings, units, SPM, fluids, motors) that training
    never sees;
 3. ``rodpump diagnose train --data WORK/train --source power --kind cnn --augment 3
-   --epochs 40 --min-coverage 0.95``: the power-curve model over all states, the 1-D CNN
-   (trained with PyTorch, the ``cnn`` extra; shipped as numpy weights), and the seed's SVM
-   baseline ``--kind svm --augment 3`` beside it (WORK/power-svm.json.gz, evaluated, not
-   shipped; ``--power-kind svm`` ships the SVM instead).  The CNN and its architecture were
-   chosen on the development sets (/work/data/dev-*: the same seeds 9 / 10 generated from an
-   earlier main, 3ca9ef2, before the population changes of 80ad7cc / 06556d0), never on the
-   held-out set of step 2;
-4. the same with ``--source card --states <the nine common states> --min-coverage 0.98``:
-   the card model (at 0.95 its abstention threshold, 0.44, left seed-default's normal card
-   "uncertain"; at 0.98 it is 0.35);
-5. ``rodpump diagnose evaluate --data WORK/test`` of both models -> docs/diagnosis/heldout-*/
-   (metrics.json, confusion.png), and the power model again on the nine common states only;
-6. scripts/diagnosis_presets.py (the presets, normal and faulty, through the new models)
+   --epochs 40 --min-coverage 0.95`` -> ``power-all.json.gz``: the power CNN over all 18
+   states (``--model builtin:power-all``);
+4. the same with ``--merge-states pump`` -> WORK/power-nine.json.gz: a CNN answering the
+   nine common pump states, trained on the samples of all states labelled with the common
+   state the pump is in (``rodpump.diagnosis.model.PUMP_STATE_OF``: tubing leak,
+   unanchored tubing and over/under-counterbalance -> normal, worn pump -> travelling-valve
+   leak, gas lock -> gas interference; heavy oil, sticking plunger and flowing well left
+   out; ``--power-merge none``: the nine states' own samples, ``--states <nine>``), then
+   ``rodpump diagnose combine --models WORK/power-nine.json.gz,power-all.json.gz
+   --merge-states pump`` -> ``power.json.gz``, THE DEFAULT power model: the mean of the two
+   CNNs' probabilities over the nine common states (the 18-state one's summed by the same
+   mapping), the nine-state CNN's abstention threshold.  Both CNNs are trained with PyTorch
+   (the ``cnn`` extra) and shipped as numpy weights.  These choices (nine-state CNN,
+   18-state CNN summed, their mean) were made on a split BY WELL of the training set
+   (docs/diagnosis.md), never on the held-out set of step 2.  The seed's SVM baseline
+   ``--kind svm --augment 3`` (all 18 states) is trained last (WORK/power-svm.json.gz,
+   evaluated, not shipped; ``--power-kind svm`` ships SVMs instead of CNNs);
+5. ``--source card --states <the nine common states> --min-coverage 0.98``: the card model
+   (at 0.95 its abstention threshold, 0.44, left seed-default's normal card "uncertain"; at
+   0.98 it is 0.35);
+6. ``rodpump diagnose evaluate --data WORK/test`` of the models -> docs/diagnosis/heldout-*/
+   (metrics.json, confusion.png): ``heldout-power`` (the default, on the nine states'
+   samples), ``heldout-power-all`` (all 18 states), ``heldout-power-all-common`` (the
+   18-state model on the nine states' samples), ``heldout-card``;
+7. scripts/diagnosis_presets.py (the presets, normal and faulty, through the new models)
    and scripts/diagnosis_robustness.py (the held-out set degraded) -> docs/diagnosis/;
-7. last, the SVM baseline of step 3 trained and evaluated (docs/diagnosis/heldout-power-svm/).
+8. last, the SVM baseline of step 4 trained and evaluated (docs/diagnosis/heldout-power-svm/).
 
 Generation resumes: rerunning the script after an interruption continues where it
 stopped (same seed, same n).  Runs under ``nice`` are recommended on a shared machine.
@@ -49,6 +61,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+NAMES = ["heldout-power", "heldout-power-all", "heldout-power-all-common", "heldout-card",
+         "heldout-power-svm"]
 COMMON = ("normal,gas_interference,fluid_pound,travelling_valve_leak,standing_valve_leak,"
           "double_valve_leak,hitting_top,hitting_bottom,rod_parting")
 
@@ -76,6 +90,10 @@ def main():
     ap.add_argument("--power-kind", default="cnn", help="the shipped power model: cnn "
                     "(default; needs PyTorch to train) or svm; the other one (svm or none) is "
                     "trained as the baseline")
+    ap.add_argument("--power-merge", default="pump", help="the default (nine-state) power "
+                    "model's training labels: pump (--merge-states pump: every state's samples "
+                    "as the common state the pump is in; default) or none (the nine states' "
+                    "own samples)")
     ap.add_argument("--epochs", type=int, default=40, help="CNN training epochs")
     ap.add_argument("--no-baseline", action="store_true", help="skip the SVM baseline")
     ap.add_argument("--augment-card", type=int, default=3, help="field measurements per "
@@ -92,7 +110,7 @@ def main():
     ap.add_argument("--models", default=str(ROOT / "src/rodpump/diagnosis/models"))
     ap.add_argument("--docs", default=str(ROOT / "docs/diagnosis"))
     ap.add_argument("--skip", default="", help="comma-separated steps to skip: "
-                    "power,card,evaluate,presets,robustness,baseline")
+                    "power,power-all,card,evaluate,card-evaluate,presets,robustness,baseline")
     a = ap.parse_args()
     skip = set(a.skip.split(","))
     work = Path(a.workdir)
@@ -106,11 +124,22 @@ def main():
              "--per-well", a.per_well, "--workers", a.workers, "--quiet"])
     models = Path(a.models)
     baseline = None if (a.no_baseline or a.power_kind == "svm") else work / "power-svm.json.gz"
+    if a.power_merge not in ("pump", "none"):
+        sys.exit(f"--power-merge = {a.power_merge!r} is not one of pump, none")
+    extra = ["--epochs", a.epochs] if a.power_kind == "cnn" else []
+    common = ["--source", "power", "--kind", a.power_kind, "--augment", a.augment_power,
+              "--seed", a.seed, "--min-coverage", a.min_coverage, *extra]
+    if "power-all" not in skip:
+        run(["diagnose", "train", "--data", train, "--out", models / "power-all.json.gz",
+             *common])
     if "power" not in skip:
-        extra = ["--epochs", a.epochs] if a.power_kind == "cnn" else []
-        run(["diagnose", "train", "--data", train, "--out", models / "power.json.gz",
-             "--source", "power", "--kind", a.power_kind, "--augment", a.augment_power,
-             "--seed", a.seed, "--min-coverage", a.min_coverage, *extra])
+        nine = (["--merge-states", "pump"] if a.power_merge == "pump"
+                else ["--states", COMMON])
+        run(["diagnose", "train", "--data", train, "--out", work / "power-nine.json.gz",
+             *common, *nine])
+        run(["diagnose", "combine", "--models",
+             f"{work / 'power-nine.json.gz'},{models / 'power-all.json.gz'}",
+             "--merge-states", "pump", "--out", models / "power.json.gz"])
     if "card" not in skip:
         run(["diagnose", "train", "--data", train, "--out", models / "card.json.gz",
              "--source", "card", "--kind", a.kind, "--augment", a.augment_card, "--seed", a.seed,
@@ -119,12 +148,14 @@ def main():
         docs = Path(a.docs)
         run(["diagnose", "evaluate", "--model", models / "power.json.gz", "--data", test,
              "--out", docs / "heldout-power"])
-        run(["diagnose", "evaluate", "--model", models / "power.json.gz", "--data", test,
-             "--states", COMMON, "--out", docs / "heldout-power-common"])
-        run(["diagnose", "evaluate", "--model", models / "card.json.gz", "--data", test,
-             "--out", docs / "heldout-card"])
-        summarise(docs, ["heldout-power", "heldout-power-common", "heldout-card"], train,
-                  test, a)
+        run(["diagnose", "evaluate", "--model", models / "power-all.json.gz", "--data", test,
+             "--out", docs / "heldout-power-all"])
+        run(["diagnose", "evaluate", "--model", models / "power-all.json.gz", "--data", test,
+             "--states", COMMON, "--out", docs / "heldout-power-all-common"])
+        if "card-evaluate" not in skip:
+            run(["diagnose", "evaluate", "--model", models / "card.json.gz", "--data", test,
+                 "--out", docs / "heldout-card"])
+        summarise(docs, NAMES[:-1], train, test, a)
     for step, script, extra in (
             ("presets", "diagnosis_presets.py", []),
             ("robustness", "diagnosis_robustness.py", ["--data", str(test)])):
@@ -145,8 +176,7 @@ def main():
         docs = Path(a.docs)
         run(["diagnose", "evaluate", "--model", baseline, "--data", test,
              "--out", docs / "heldout-power-svm"])
-        summarise(docs, ["heldout-power", "heldout-power-common", "heldout-card",
-                         "heldout-power-svm"], train, test, a)
+        summarise(docs, NAMES, train, test, a)
 
 
 def summarise(docs, names, train, test, a):

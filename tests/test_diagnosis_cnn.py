@@ -191,21 +191,22 @@ def test_train_cli_refuses_bad_cnn_options(tmp_path):
 
 
 def test_builtin_power_model_answers_alike_wherever_the_record_starts():
-    """The shipped power model (a CNN since this stop): the power features are referred to
-    the SV-closing valley and the convolutions are circular, so a record started 8 or 24
-    samples later (a multiple of the pooling stride) gets the same probabilities."""
+    """The shipped power models (CNNs: the 18-state one, and the default, the mean of two):
+    the power features are referred to the SV-closing valley and the convolutions are
+    circular, so a record started 8 or 24 samples later (a multiple of the pooling stride)
+    gets the same probabilities."""
     from rodpump.diagnosis.api import builtin_model
 
-    m = builtin_model("power")
-    if m.kind != "cnn":
-        pytest.skip("the built-in power model is not a CNN")
     rng = np.random.default_rng(9)
     ph = np.arange(128) / 128
     p = (8e3 + 6e3 * np.sin(2 * np.pi * ph) + 2e3 * np.sin(4 * np.pi * ph + 0.7)
          + 100.0 * rng.normal(size=128))[None, :]
-    P = m.predict_proba(p)
-    for k in (8, 24):
-        assert np.allclose(m.predict_proba(np.roll(p, k, axis=1)), P, atol=1e-6)
+    for name in ("power", "power-all"):
+        m = builtin_model(name=name)
+        P = m.predict_proba(p)
+        for k in (8, 24):
+            assert np.allclose(m.predict_proba(np.roll(p, k, axis=1)), P, atol=1e-6)
+    m = builtin_model(name="power-all")
     assert m.metadata["kind"] == "cnn" and len(m.classes) == 18
     assert m.metadata["validation_wells"] > 100      # chosen on wells held out of the fit
 
@@ -243,3 +244,33 @@ def test_augmentation_draws_meters_that_clip_or_rectify_reverse_power():
     zero_floor = nonneg & (q.min(axis=1) == 0.0)
     assert abs(zero_floor.mean() - P_CLIP) < 4 * np.sqrt(P_CLIP * (1 - P_CLIP) / n)
     assert (q[zero_floor] == 0.0).mean() > 0.15       # the regenerating part reads 0
+
+
+def test_ensemble_is_the_weighted_mean_of_its_members_mapped_probabilities():
+    """runtime ensemble (`rodpump diagnose combine`): member 2's classes summed onto member
+    1's by the merge map (c -> a; d left out and the rest renormalised), then averaged with
+    the weights - checked against the members' own probabilities, computed by hand."""
+    from rodpump.diagnosis.runtime import ensemble_dict
+
+    rng = np.random.default_rng(2)
+
+    def doc(classes, n_classes):
+        return {"format": FORMAT, "format_version": FORMAT_VERSION,
+                "feature_version": FEATURE_VERSION, "source": "power", "kind": "cnn",
+                "classes": classes, "feature_names": [], "feature_groups": ["seed"],
+                "threshold": 0.3, "metadata": {},
+                "cnn": net_to_dict(_random_net(rng, n_classes=n_classes, n_feat=0))}
+
+    d1, d2 = doc(["a", "b"], 2), doc(["a", "b", "c", "d"], 4)
+    e = CompactModel(json.loads(json.dumps(ensemble_dict(
+        [(d1, 1.0, {"c": "a", "d": None}), (d2, 3.0, {"c": "a", "d": None})]))))
+    p = _curves(rng)
+    P1, P2 = CompactModel(d1).predict_proba(p), CompactModel(d2).predict_proba(p)
+    Q2 = np.column_stack([P2[:, 0] + P2[:, 2], P2[:, 1]])
+    Q2 /= (1.0 - P2[:, 3])[:, None]
+    assert e.classes == ["a", "b"] and e.threshold == 0.3 and e.kind == "ensemble"
+    assert np.allclose(e.predict_proba(p), 0.25 * P1 + 0.75 * Q2, atol=1e-12)
+    with pytest.raises(ParameterError, match="maps to 'c', which is not one of"):
+        ensemble_dict([(d1, 1.0, {}), (d2, 1.0, {})])
+    with pytest.raises(ParameterError, match="needs the power curves"):
+        e.predict_proba_features(np.zeros((1, 7)))

@@ -35,6 +35,8 @@ class Diagnosis:
         "power" or "card".
     valve_points : tuple or None
         Power curves: phases [-] of SV closing, TV opening, TV closing, SV opening.
+    model : dict
+        Which model answered (:func:`model_info`: name, kind, number of states, source).
     """
 
     state: str
@@ -46,38 +48,103 @@ class Diagnosis:
     valve_points: tuple | None = None
     threshold: float = 0.0
     extra: dict = field(default_factory=dict)
+    model: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return {"state": self.state, "best_state": self.best_state,
                 "confidence": self.confidence, "probabilities": self.probabilities,
                 "features": self.features, "source": self.source,
                 "valve_points": list(self.valve_points) if self.valve_points else None,
-                "threshold": self.threshold}
+                "threshold": self.threshold, "model": self.model}
 
 
 _BUILTIN: dict = {}
 
+#: the shipped models: name -> (source, file in rodpump/diagnosis/models/, what it answers).
+#: With no model given, a power curve is diagnosed by ``power`` and a card by ``card`` (both
+#: over the nine common pump states); ``power`` is the mean of two CNNs (one trained on the
+#: nine pump states, and ``power-all``'s probabilities summed into them,
+#: :data:`rodpump.diagnosis.model.PUMP_STATE_OF`); ``power-all`` knows all 18 states of
+#: :func:`rodpump.states.list_states` (tubing leak, unanchored tubing, counterbalance, ...).
+BUILTIN_MODELS = {
+    "power": ("power", "power.json.gz", "power CNNs, the nine common pump states"),
+    "power-all": ("power", "power-all.json.gz", "power CNN, all 18 states"),
+    "card": ("card", "card.json.gz", "card SVM, the nine common pump states"),
+}
+#: prefix naming a built-in model where a model file is expected (``--model builtin:power-all``)
+BUILTIN_PREFIX = "builtin:"
 
-def builtin_model_path(source: str):
-    if source not in SOURCES:
-        raise ParameterError(f"--source = {source!r} is not one of {', '.join(SOURCES)}")
-    return resources.files("rodpump.diagnosis") / "models" / f"{source}.json.gz"
+
+def _builtin_name(spec: str, what: str = "--model") -> str:
+    name = str(spec)[len(BUILTIN_PREFIX):] if str(spec).startswith(BUILTIN_PREFIX) else str(spec)
+    if name not in BUILTIN_MODELS:
+        allowed = ", ".join(f"{BUILTIN_PREFIX}{k} ({v[2]})" for k, v in BUILTIN_MODELS.items())
+        raise ParameterError(f"{what} = {spec!r} is not a built-in model (built-in: {allowed})")
+    return name
 
 
-def builtin_model(source: str = "power"):
-    """The shipped model for ``source`` (a :class:`~rodpump.diagnosis.runtime.CompactModel`),
-    trained by ``scripts/train_builtin_models.py``."""
-    if source not in _BUILTIN:
+def builtin_model_path(source: str = "power", name: str | None = None):
+    """Path of the shipped model file ``name`` (default: the one for ``source``)."""
+    if name is None:
+        if source not in SOURCES:
+            raise ParameterError(f"--source = {source!r} is not one of {', '.join(SOURCES)}")
+        name = source
+    name = _builtin_name(name)
+    return resources.files("rodpump.diagnosis") / "models" / BUILTIN_MODELS[name][1]
+
+
+def builtin_model(source: str = "power", name: str | None = None):
+    """The shipped model (a :class:`~rodpump.diagnosis.runtime.CompactModel`) for
+    ``source``, or the one called ``name`` (a key of :data:`BUILTIN_MODELS`, with or
+    without the ``builtin:`` prefix), trained by ``scripts/train_builtin_models.py``.
+
+    Its attribute ``label`` (e.g. ``"builtin:power"``) names it in the diagnoses."""
+    if name is None:
+        if source not in SOURCES:
+            raise ParameterError(f"--source = {source!r} is not one of {', '.join(SOURCES)}")
+        name = source
+    name = _builtin_name(name)
+    if name not in _BUILTIN:
         from rodpump.diagnosis.runtime import CompactModel
 
-        p = builtin_model_path(source)
+        p = builtin_model_path(name=name)
         if not p.is_file():
-            raise ParameterError(f"no built-in {source} model in this installation "
+            raise ParameterError(f"no built-in {name} model in this installation "
                                  f"({p}); train one with `rodpump diagnose train` and pass "
                                  "--model")
         with resources.as_file(p) as f:
-            _BUILTIN[source] = CompactModel.load(f)
-    return _BUILTIN[source]
+            m = CompactModel.load(f)
+        m.label = BUILTIN_PREFIX + name
+        _BUILTIN[name] = m
+    return _BUILTIN[name]
+
+
+def resolve_model(spec=None, source: str | None = None):
+    """A model object from ``spec``: None (the built-in model of ``source``, power by
+    default), ``"builtin:NAME"`` (:data:`BUILTIN_MODELS`), a model file path, or a model
+    object (returned as it is).  A file's model is labelled with its path."""
+    if spec is None:
+        return builtin_model(source or "power")
+    if hasattr(spec, "predict_proba"):
+        return spec
+    if str(spec).startswith(BUILTIN_PREFIX):
+        return builtin_model(name=str(spec))
+    from rodpump.diagnosis.model import load
+
+    m = load(spec)
+    try:
+        m.label = str(spec)
+    except AttributeError:
+        pass
+    return m
+
+
+def model_info(model) -> dict:
+    """Which model answered: ``name`` (``builtin:power``, a file path, or the kind),
+    ``kind``, ``n_states`` and ``source``."""
+    return {"name": getattr(model, "label", None) or str(getattr(model, "kind", "model")),
+            "kind": str(getattr(model, "kind", "")), "n_states": len(list(model.classes)),
+            "source": model.source}
 
 
 def _model_source(model):
@@ -109,6 +176,7 @@ def diagnose_rows(model, X) -> list[Diagnosis]:
         P = model.predict_proba(X)
     classes = list(model.classes)
     names = list(model.feature_names)
+    info = model_info(model)
     vp = valve_points_absolute(X) / X.shape[1] if model.source == "power" else None
     out = []
     for i in range(X.shape[0]):
@@ -122,7 +190,7 @@ def diagnose_rows(model, X) -> list[Diagnosis]:
             features={n: float(v) for n, v in zip(names, F[i], strict=True)},
             source=model.source,
             valve_points=tuple(float(v) for v in vp[i]) if vp is not None else None,
-            threshold=float(model.threshold)))
+            threshold=float(model.threshold), model=dict(info)))
     return out
 
 
@@ -131,8 +199,10 @@ def predict(*, t_s=None, power_W=None, crank_angle_rad=None, position_m=None, lo
     """Diagnose one cycle from the motor power curve or from a surface card.
 
     Give ``t_s`` and ``power_W`` [s, W] (optionally ``crank_angle_rad``) for a power curve,
-    or ``position_m`` and ``load_N`` [m, N] for a card.  ``model`` is a model object or path;
-    by default the built-in model of that source.
+    or ``position_m`` and ``load_N`` [m, N] for a card.  ``model`` is a model object, a
+    model file path or ``"builtin:NAME"`` (:data:`BUILTIN_MODELS`); by default the built-in
+    model of that source (power: ``builtin:power``, the nine common pump states;
+    ``builtin:power-all`` knows all 18 states).
 
     Examples
     --------
@@ -146,12 +216,7 @@ def predict(*, t_s=None, power_W=None, crank_angle_rad=None, position_m=None, lo
         source = "card" if position_m is not None else "power"
     if source not in SOURCES:
         raise ParameterError(f"source = {source!r} is not one of {', '.join(SOURCES)}")
-    if model is None:
-        model = builtin_model(source)
-    elif not hasattr(model, "predict_proba"):
-        from rodpump.diagnosis.model import load
-
-        model = load(model)
+    model = resolve_model(model, source)
     if model.source != source:
         raise ParameterError(f"the model diagnoses from {model.source}, not from {source}")
     X = prepare(source, t_s=t_s, power_W=power_W, crank_angle_rad=crank_angle_rad,

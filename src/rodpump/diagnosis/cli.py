@@ -77,9 +77,36 @@ GRIDS = {
 }
 
 
+def _merge_map(merge):
+    """``--merge-states``: None, a named mapping of :data:`model.MERGES` (``pump``), or
+    ``FROM=TO,...`` (TO empty: left out)."""
+    from rodpump.diagnosis.model import MERGES
+    from rodpump.states import list_states
+
+    if merge is None:
+        return None
+    if merge in MERGES:
+        return dict(MERGES[merge])
+    known = {s.name for s in list_states()}
+    out = {}
+    for part in str(merge).split(","):
+        a, eq, b = part.partition("=")
+        a, b = a.strip(), b.strip()
+        if not eq or a not in known or (b and b not in known):
+            raise ParameterError(f"--merge-states = {merge!r} is not {' or '.join(MERGES)} nor "
+                                 "FROM=TO,... with states of `rodpump states list` (TO empty: "
+                                 "left out)")
+        out[a] = b or None
+    return out
+
+
 def train(data, out, source="power", kind="svm", states=None, augment=1, signals="measured",
-          grid="quick", min_coverage=0.9, seed=0, log=None, epochs=40):
+          grid="quick", min_coverage=0.9, seed=0, log=None, epochs=40, merge_states=None):
     """What ``rodpump diagnose train`` does (also used by scripts/train_builtin_models.py).
+
+    ``merge_states`` (``--merge-states``) trains on other labels: each sample of a state
+    FROM is labelled TO (or left out), e.g. ``"pump"`` (:data:`model.PUMP_STATE_OF`): all
+    states' samples as the nine common states the pump is in.
 
     Returns the fitted :class:`~rodpump.diagnosis.model.DiagnosticModel` (written to
     ``out``) and, with ``kind="best"``, the CV scores of the candidates in its metadata."""
@@ -108,7 +135,20 @@ def train(data, out, source="power", kind="svm", states=None, augment=1, signals
     if not 0.0 <= min_coverage <= 1.0:
         raise ParameterError(f"--min-coverage = {min_coverage} is outside the allowed range "
                              "[0, 1]")
+    merge = _merge_map(merge_states)
     samples = _select_states(D.load_samples(data), states)
+    if merge:
+        y0 = D.labels(samples).astype(str)
+        keep = np.array([merge.get(s, s) is not None for s in y0])
+        if hasattr(samples, "iloc"):
+            samples = samples.iloc[np.nonzero(keep)[0]].reset_index(drop=True)
+            samples["state"] = [merge.get(s, s) for s in y0[keep]]
+        else:
+            samples = [dict(r, state=merge.get(str(r["state"]), str(r["state"])))
+                       for r, k in zip(samples, keep, strict=True) if k]
+        log(f"rodpump: --merge-states: {len(samples)} samples kept as "
+            f"{len(set(merge.get(s, s) for s in y0[keep]))} states, {int((~keep).sum())} "
+            "left out")
     n_set = len(samples)
     if n_set < 10:
         raise ParameterError(f"--data = {str(data)!r} has {n_set} samples; at least 10 are "
@@ -130,7 +170,8 @@ def train(data, out, source="power", kind="svm", states=None, augment=1, signals
     man = {"training_set": str(data), "training_manifest_sha256": mh,
            "n_records": int(len(y)), "n_refused": len(refused), "refused": refused[:20],
            "training_options": {"states": states, "augment": augment, "signals": signals,
-                                "grid": grid, "seed": seed, "min_coverage": min_coverage}}
+                                "grid": grid, "seed": seed, "min_coverage": min_coverage,
+                                "merge_states": merge}}
     try:
         from rodpump.dataset import read_manifest
 
@@ -165,13 +206,83 @@ def train(data, out, source="power", kind="svm", states=None, augment=1, signals
     return m
 
 
+def combine(models, out, merge_states=None, weights=None):
+    """What ``rodpump diagnose combine`` does: one model file whose probabilities are the
+    weighted mean of ``models``' (files or ``builtin:NAME``), each member's classes mapped
+    by ``merge_states`` (as ``train --merge-states``) onto the first member's classes;
+    the first member's features and abstention threshold.  Returns the written document."""
+    import time
+
+    from rodpump import __version__
+    from rodpump.diagnosis.api import resolve_model
+    from rodpump.diagnosis.runtime import ensemble_dict, write_json
+
+    specs = [m.strip() for m in str(models).split(",") if m.strip()]
+    if len(specs) < 2:
+        raise ParameterError(f"--models = {models!r}: give at least two comma-separated "
+                             "model files")
+    if weights is None:
+        w = [1.0] * len(specs)
+    else:
+        try:
+            w = [float(v) for v in str(weights).split(",")]
+        except ValueError:
+            w = []
+        if len(w) != len(specs) or not all(math.isfinite(v) and v > 0 for v in w):
+            raise ParameterError(f"--weights = {weights!r} is not {len(specs)} positive "
+                                 "comma-separated numbers")
+    merge = _merge_map(merge_states) or {}
+    docs, info = [], []
+    for spec in specs:
+        m = resolve_model(spec)
+        d = m.d if hasattr(m, "d") else m.export_dict()
+        if d.get("kind") == "ensemble":
+            raise ParameterError(f"--models: {spec!r} is itself an ensemble")
+        docs.append(d)
+        md = d.get("metadata", {})
+        info.append({"model": str(spec), "kind": d["kind"], "classes": list(d["classes"]),
+                     **{k: md.get(k) for k in ("cv_balanced_accuracy", "abstention",
+                                               "training_manifest_sha256", "training_set",
+                                               "training_options", "n_records", "n_wells",
+                                               "validation_wells", "trained_utc")}})
+    classes = list(docs[0]["classes"])
+    for d, spec in zip(docs[1:], specs[1:], strict=True):
+        bad = [c for c in d["classes"] if merge.get(c, c) is not None
+               and merge.get(c, c) not in classes]
+        if bad:
+            raise ParameterError(f"--models: {spec!r} knows {bad[0]!r}, which is not one of "
+                                 f"the first model's states; map it with --merge-states")
+        if d["source"] != docs[0]["source"]:
+            raise ParameterError(f"--models: {spec!r} diagnoses from {d['source']}, the first "
+                                 f"from {docs[0]['source']}")
+    meta = {"members": info, "merge_states": merge, "weights": w,
+            "threshold_from": specs[0], "package_version": __version__,
+            "combined_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    doc = ensemble_dict([(d, wt, merge) for d, wt in zip(docs, w, strict=True)], classes,
+                        metadata=meta)
+    try:
+        write_json(doc, out)
+    except OSError as e:
+        raise ParameterError(f"--out = {str(out)!r}: cannot write there ({e.strerror or e})") \
+            from None
+    return doc
+
+
+def _cmd_combine(args) -> int:
+    d = combine(args.models, args.out, args.merge_states, args.weights)
+    print(f"{d['source']} ensemble of {len(d['members'])} models over {len(d['classes'])} "
+          f"states, abstention threshold {d['threshold']:.2f}; wrote {args.out}")
+    return 0
+
+
 def _cmd_train(args) -> int:
     def log(s):
         print(s, file=sys.stderr, flush=True)
 
     m = train(args.data, args.out, source=args.source, kind=args.kind, states=args.states,
               augment=args.augment, signals=args.signals, grid=args.grid,
-              min_coverage=args.min_coverage, seed=args.seed, log=log, epochs=args.epochs)
+              min_coverage=args.min_coverage, seed=args.seed, log=log, epochs=args.epochs,
+              merge_states=args.merge_states)
     md = m.metadata
     print(f"{m.source} {m.kind}: CV balanced accuracy by well {md['cv_balanced_accuracy']:.3f}, "
           f"abstention threshold {md['abstention']['threshold']:.2f} (coverage "
@@ -180,13 +291,12 @@ def _cmd_train(args) -> int:
 
 
 def _load_model(path, source):
-    from rodpump.diagnosis.api import builtin_model
-    from rodpump.diagnosis.model import load
+    """The model of ``--model`` (a file, ``builtin:NAME``, or None: the built-in model of
+    ``source``)."""
+    from rodpump.diagnosis.api import resolve_model
 
-    if path is None:
-        return builtin_model(source or "power")
-    m = load(path)
-    if source and m.source != source:
+    m = resolve_model(path, source)
+    if path is not None and source and m.source != source:
         raise ParameterError(f"--model = {path!r} diagnoses from {m.source}, not from "
                              f"--source {source}")
     return m
@@ -377,6 +487,8 @@ def _cmd_predict(args) -> int:
 
     if args.source is not None:
         _check_source(args.source)
+    if args.model is not None:
+        _load_model(args.model, None)   # a bad --model is one line before any input is read
     kw = _reader_options(args)
     files = expand_inputs(args.inputs)
     models = {}
@@ -505,6 +617,9 @@ def _report(args, f, record, label, rec, d, X, src, rows) -> None:
     else:
         top = sorted(d.probabilities.items(), key=lambda kv: -kv[1])[:3]
         print(f"{label}: {d.state}  (" + ", ".join(f"{k} {v:.2f}" for k, v in top) + ")")
+        if d.model:
+            print(f"  model: {d.model['name']} ({d.model['kind']}, {d.model['n_states']} "
+                  f"states)")
         feats = "  ".join(f"{k}={v:.3g}" for k, v in list(d.features.items())[:7])
         print(f"  features: {feats}")
         if guessed:
@@ -524,7 +639,8 @@ def _report(args, f, record, label, rec, d, X, src, rows) -> None:
                   f"{info.get('record_used', 'the last')} was diagnosed")
     rows.append({"file": str(f), "record": record or "", "source": src, "state": d.state,
                  "best_state": d.best_state, "confidence": d.confidence,
-                 "units_guessed": guessed or "", "error": ""})
+                 "units_guessed": guessed or "", "model": (d.model or {}).get("name", ""),
+                 "error": ""})
     if args.plot is not None:
         stem = Path(f).stem + (f"-{record.split()[0]}{record.split()[1]}"
                                if record and len(record.split()) > 1 else "")
@@ -551,14 +667,14 @@ def _json_default(o):
 
 def _write_summary(path, rows) -> None:
     """``--summary FILE``: one row per input (file, record, source, state, best_state,
-    confidence, units_guessed, error) as CSV, or as a JSON list when FILE ends with ``.json``."""
+    confidence, units_guessed, model, error) as CSV, or as a JSON list when FILE ends with ``.json``."""
     import csv as _csv
     import io as _io
 
     from rodpump.io import atomic_open
 
     cols = ("file", "record", "source", "state", "best_state", "confidence", "units_guessed",
-            "error")
+            "model", "error")
     try:
         if str(path).lower().endswith(".json"):
             text = json.dumps([{c: r.get(c, "") for c in cols} for r in rows], indent=1)
@@ -592,6 +708,11 @@ def add_commands(sub, well_args) -> None:
                    "(default 40)")
     t.add_argument("--states", help="comma-separated states to train on (default: all in "
                    "the set)")
+    t.add_argument("--merge-states", help="train on merged labels: pump (every state as "
+                   "the common pump state it is: tubing leak, unanchored tubing, over/under-"
+                   "counterbalanced -> normal, worn pump -> travelling_valve_leak, gas lock -> "
+                   "gas_interference; heavy oil, sticking plunger, flowing well left out) or "
+                   "FROM=TO,... (TO empty: left out)")
     t.add_argument("--augment", type=int, default=1, help="field measurements per sample: "
                    "the set's own plus K-1 more sensor realisations (default 1)")
     t.add_argument("--signals", default="measured", help="measured (the sensor-model "
@@ -603,8 +724,21 @@ def add_commands(sub, well_args) -> None:
     t.add_argument("--seed", type=int, default=0, help="seed of the augmentation")
     t.set_defaults(func=_cmd_train)
 
+    c = dsub.add_parser("combine", help="one model file averaging the probabilities of "
+                        "several (an ensemble)")
+    c.add_argument("--models", required=True, help="comma-separated model files or "
+                   "builtin:NAME; the first one's states, features and abstention threshold "
+                   "are the ensemble's")
+    c.add_argument("--merge-states", help="map the other models' states onto the first's: "
+                   "pump or FROM=TO,... (as train --merge-states)")
+    c.add_argument("--weights", help="comma-separated positive weights (default: equal)")
+    c.add_argument("--out", required=True, help="model file (.json.gz)")
+    c.set_defaults(func=_cmd_combine)
+
     e = dsub.add_parser("evaluate", help="metrics and confusion matrix of a model on a set")
-    e.add_argument("--model", help="model file (default: the built-in model of --source)")
+    e.add_argument("--model", help="model file, or a built-in model: builtin:power (the "
+                   "nine common pump states), builtin:power-all (all 18 states), builtin:card "
+                   "(default: the built-in model of --source)")
     e.add_argument("--data", required=True, help="labelled dataset directory")
     e.add_argument("--source", help="power or card (with the built-in model)")
     e.add_argument("--states", help="comma-separated states to evaluate on (default: those "
@@ -621,7 +755,11 @@ def add_commands(sub, well_args) -> None:
                         "(standard input); a card "
                         "(position, load columns) or a power curve (time, power); see "
                         "docs/diagnosis.md 'Input files'")
-    p.add_argument("--model", help="model file (default: the built-in model)")
+    p.add_argument("--model", help="model file, or a built-in model: builtin:power (the "
+                   "default for power curves: the nine common pump states), builtin:power-all "
+                   "(all 18 states: also tubing leak, unanchored tubing, counterbalance, worn "
+                   "pump, gas lock, heavy oil, sticking plunger, flowing well), builtin:card "
+                   "(the default for cards)")
     p.add_argument("--source", help="power or card (default: from the file's columns)")
     p.add_argument("--units", choices=("si", "field"), default=None,
                    help="units of card columns without a unit in the header: si (m, N) or "

@@ -39,6 +39,26 @@ from rodpump.errors import ParameterError
 
 UNCERTAIN = "uncertain"
 
+#: the nine common pump states (what field catalogues and the card model know)
+COMMON_STATES = ("normal", "gas_interference", "fluid_pound", "travelling_valve_leak",
+                 "standing_valve_leak", "double_valve_leak", "hitting_top", "hitting_bottom",
+                 "rod_parting")
+
+#: ``--merge-states pump``: each other state of :func:`rodpump.states.list_states` as the
+#: common state the PUMP is in (training labels of a nine-state model):
+#: tubing leak, unanchored tubing and over/under-counterbalance leave the pump working
+#: normally (a hole above it, a stretching barrel, a surface imbalance) -> normal; a worn
+#: pump slips past the plunger on the upstroke as a leaking travelling valve does (orifice vs
+#: laminar clearance flow) -> travelling_valve_leak; a gas lock is gas interference carried
+#: to the end (the chamber never reaches the discharge pressure) -> gas_interference.
+#: Heavy oil and a sticking plunger (friction, valves and fillage as normal) and a flowing
+#: well (both valves open, no pump action) are none of the nine: their samples are left out.
+PUMP_STATE_OF = {"tubing_leak": "normal", "unanchored_tubing": "normal",
+                 "over_counterbalanced": "normal", "under_counterbalanced": "normal",
+                 "worn_pump": "travelling_valve_leak", "gas_lock": "gas_interference",
+                 "heavy_oil": None, "sticking_plunger": None, "flowing_well": None}
+MERGES = {"pump": PUMP_STATE_OF}
+
 
 def _pipeline(source, kind, groups, params=None):
     from sklearn.ensemble import HistGradientBoostingClassifier

@@ -78,6 +78,25 @@ def write_json(d: dict, path) -> None:
         raise
 
 
+def ensemble_dict(members, classes=None, threshold=None, metadata=None) -> dict:
+    """A model document averaging the probabilities of ``members`` (list of ``(model
+    document, weight, merge)``; ``merge`` maps a member's class to one of ``classes`` or to
+    None) over ``classes`` (default: the first member's).  ``threshold`` (abstention):
+    default the first member's.  Features and groups are the first member's."""
+    first = members[0][0]
+    classes = list(classes or first["classes"])
+    d = {"format": FORMAT, "format_version": FORMAT_VERSION, "feature_version": FEATURE_VERSION,
+         "kind": "ensemble", "source": first["source"], "classes": classes,
+         "feature_names": list(first["feature_names"]),
+         "feature_groups": list(first["feature_groups"]),
+         "threshold": float(first.get("threshold", 0.0) if threshold is None else threshold),
+         "members": [{"model": m, "weight": float(w), "merge": dict(mg or {})}
+                     for m, w, mg in members],
+         "metadata": dict(metadata or {})}
+    CompactModel(d)          # refuse an inconsistent ensemble now, not at predict time
+    return d
+
+
 def features_of(X, source: str, groups) -> np.ndarray:
     if source == "power":
         return power_features(X, tuple(groups))[0]
@@ -176,6 +195,8 @@ class CompactModel:
                                    np.asarray(t["left"], int), np.asarray(t["right"], int),
                                    np.asarray(t["leaf"], bool), np.asarray(t["value"], float),
                                    np.asarray(t["missing_left"], bool), int(t["depth"])))
+        elif self.kind == "ensemble":
+            self._init_ensemble(d)
         elif self.kind == "cnn":
             from rodpump.diagnosis.cnn import net_from_dict
 
@@ -184,7 +205,33 @@ class CompactModel:
                                      "diagnoses from power curves only")
             self.net = net_from_dict(d.get("cnn") or {})
         else:
-            raise ParameterError(f"model kind = {self.kind!r} is not one of svm, gbm, cnn")
+            raise ParameterError(f"model kind = {self.kind!r} is not one of svm, gbm, cnn, "
+                                 "ensemble")
+
+    def _init_ensemble(self, d):
+        """Members' probabilities mapped onto this model's classes (``merge``: member class
+        -> class, or None to leave it out, the rest renormalised), averaged with weights."""
+        self.members = []
+        for m in d.get("members") or []:
+            cm = CompactModel(m["model"])
+            if cm.source != self.source:
+                raise ParameterError(f"ensemble member of source {cm.source!r} in a "
+                                     f"{self.source!r} model")
+            merge = m.get("merge") or {}
+            M = np.zeros((len(cm.classes), len(self.classes)))
+            for i, c in enumerate(cm.classes):
+                t = merge.get(c, c)
+                if t is None:
+                    continue
+                if t not in self.classes:
+                    raise ParameterError(f"ensemble member class {c!r} maps to {t!r}, which "
+                                         f"is not one of the model's classes")
+                M[i, self.classes.index(t)] = 1.0
+            self.members.append((cm, float(m.get("weight", 1.0)), M))
+        if not self.members:
+            raise ParameterError("an ensemble model needs at least one member")
+        w = sum(m[1] for m in self.members)
+        self.members = [(cm, wt / w, M) for cm, wt, M in self.members]
 
     @classmethod
     def load(cls, path) -> CompactModel:
@@ -199,6 +246,13 @@ class CompactModel:
     def predict_proba_rows(self, X, F=None, chunk: int = 256) -> np.ndarray:
         """Probabilities of prepared input rows ``X`` (their features ``F`` if already
         computed)."""
+        if self.kind == "ensemble":
+            out = 0.0
+            for cm, w, M in self.members:
+                Fm = F if (F is not None and tuple(cm.groups) == tuple(self.groups)) else None
+                Q = cm.predict_proba_rows(X, Fm, chunk) @ M
+                out = out + w * Q / np.maximum(Q.sum(axis=1, keepdims=True), 1e-300)
+            return out
         if self.kind != "cnn":
             return self.predict_proba_features(self.features(X) if F is None else F, chunk)
         from rodpump.diagnosis.cnn import forward
@@ -215,7 +269,7 @@ class CompactModel:
         return np.concatenate(out) if out else np.zeros((0, len(self.classes)))
 
     def predict_proba_features(self, F: np.ndarray, chunk: int = 256) -> np.ndarray:
-        if self.kind == "cnn":
+        if self.kind in ("cnn", "ensemble"):
             raise ParameterError("a CNN model needs the power curves, not only their "
                                  "features (use predict_proba_rows)")
         Z = self._scaled(np.asarray(F, float))
