@@ -251,6 +251,9 @@ class CompactModel:
         """Probabilities of prepared input rows ``X`` (their features ``F`` if already
         computed)."""
         if self.kind == "ensemble":
+            if F is None and any(tuple(cm.groups) == tuple(self.groups)
+                                 for cm, _, _ in self.members):
+                F = self.features(X)      # once for the members that share the features
             out = 0.0
             for cm, w, M in self.members:
                 Fm = F if (F is not None and tuple(cm.groups) == tuple(self.groups)) else None
