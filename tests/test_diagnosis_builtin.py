@@ -15,7 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rodpump.diagnosis.api import BUILTIN_MODELS, builtin_model, predict, resolve_model
+from rodpump.diagnosis.api import BUILTIN_MODELS, builtin_model, predict, prepare, resolve_model
 from rodpump.diagnosis.model import COMMON_STATES, PUMP_STATE_OF
 from rodpump.errors import ParameterError
 from rodpump.states import list_states
@@ -178,3 +178,46 @@ def test_a_wattmeter_that_clips_or_rectifies_reverse_power_is_accepted_and_answe
     if meter == "kW":     # the unit is read from the header: the same answer as in W
         ref = predict(t_s=t, power_W=p)
         assert o["probabilities"] == pytest.approx(ref.probabilities, abs=1e-6)
+
+
+def test_cli_combine_makes_an_ensemble_and_refuses_bad_members(tmp_path, seed_power):
+    """`diagnose combine`: the 18-state CNN with itself is the same model; summed into the
+    nine pump states by the pump map it sums the probabilities; bad members are one line."""
+    from rodpump.diagnosis.runtime import CompactModel
+
+    out = tmp_path / "e.json.gz"
+    r = _cli("combine", "--models", "builtin:power-all,builtin:power-all", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    t, p = seed_power
+    X = prepare("power", t_s=t, power_W=p)
+    m18, e = builtin_model(name="power-all"), CompactModel.load(out)
+    assert np.allclose(e.predict_proba_rows(X), m18.predict_proba_rows(X), atol=1e-12)
+    # the nine-state default's first member with the 18-state CNN summed into nine
+    nine = builtin_model("power").members[0][0]
+    p9 = tmp_path / "nine.json.gz"
+    from rodpump.diagnosis.runtime import write_json
+
+    write_json(nine.d, p9)
+    r = _cli("combine", "--models", f"{p9},builtin:power-all", "--merge-states", "pump",
+             "--weights", "1,3", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    e = CompactModel.load(out)
+    P18 = dict(zip(m18.classes, m18.predict_proba_rows(X)[0], strict=True))
+    keep = {c: v for c, v in P18.items() if PUMP_STATE_OF.get(c, c) is not None}
+    s = sum(keep.values())
+    summed = {c: sum(v for k, v in keep.items() if PUMP_STATE_OF.get(k, k) == c) / s
+              for c in nine.classes}
+    P9 = dict(zip(nine.classes, nine.predict_proba_rows(X)[0], strict=True))
+    want = np.array([0.25 * P9[c] + 0.75 * summed[c] for c in e.classes])
+    assert np.allclose(e.predict_proba_rows(X)[0], want, atol=1e-9)
+    for models, extra, msg in (
+            ("builtin:power-all", [], "give at least two"),
+            (f"{tmp_path / 'none.json'},builtin:power-all", [], "--models: "),
+            ("builtin:power,builtin:power-all", [], "is itself an ensemble"),
+            (f"{p9},builtin:power-all", [], "map it with --merge-states"),
+            ("builtin:power-all,builtin:card", ["--merge-states", "pump"], "diagnoses from card"),
+            (f"{p9},builtin:power-all", ["--merge-states", "pump", "--weights", "1,-1"],
+             "--weights = '1,-1'")):
+        r = _cli("combine", "--models", models, *extra, "--out", str(tmp_path / "x.json.gz"))
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+        assert msg in r.stderr and "Traceback" not in r.stderr

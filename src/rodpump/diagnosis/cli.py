@@ -250,7 +250,10 @@ def combine(models, out, merge_states=None, weights=None):
     merge = _merge_map(merge_states) or {}
     docs, info = [], []
     for spec in specs:
-        m = resolve_model(spec)
+        try:
+            m = resolve_model(spec)
+        except ParameterError as e:
+            raise ParameterError(str(e).replace("--model = ", "--models: ", 1)) from None
         d = m.d if hasattr(m, "d") else m.export_dict()
         if d.get("kind") == "ensemble":
             raise ParameterError(f"--models: {spec!r} is itself an ensemble")
