@@ -1,6 +1,7 @@
 """Card-kind routing (surface vs pump card) of the card diagnosis (rodpump.diagnosis.card_kind)."""
 
 import json
+from pathlib import Path
 import subprocess
 import sys
 
@@ -140,3 +141,44 @@ def test_cli_reports_the_kind_and_refuses_a_bad_kind(seed_cards, tmp_path):
     assert r.stderr.strip().splitlines() == [
         "rodpump: error: --card-kind = 'downhole' is not one of auto, surface, pump (auto: "
         "decided from the card's load levels and shape)"]
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(0, 260), seed=st.integers(0, 2**31 - 1),
+       scale=st.sampled_from([1e-3, 1.0, 1e4, 1e7]), nan_share=st.sampled_from([0.0, 0.1]),
+       kind=st.sampled_from(["auto", "surface", "pump"]))
+def test_routing_never_fails_other_than_one_clear_error(n, seed, scale, nan_share, kind):
+    """Random (mostly non-card) arrays: a finite diagnosis over the nine states, or a
+    ParameterError - never another exception, never NaN."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / max(n, 1)
+    x = (0.5 - 0.5 * np.cos(2 * np.pi * t)) * scale + rng.normal(0, 0.05 * scale, n)
+    F = rng.normal(1.0, 0.5, n) * scale
+    if nan_share:
+        F[rng.random(n) < nan_share] = np.nan
+    try:
+        d, X = diagnose_card(x, F, kind)
+    except ParameterError as e:
+        assert str(e) and "\n" not in str(e)
+        return
+    assert np.all(np.isfinite(X))
+    assert set(d.probabilities) <= set(COMMON_STATES)
+    assert all(np.isfinite(v) and 0.0 <= v <= 1.0 for v in d.probabilities.values())
+    assert d.extra["card_kind"] in ("surface", "pump")
+
+
+def test_summary_has_the_card_kind(seed_cards, tmp_path):
+    import csv
+
+    for name, which in (("s.csv", "surface"), ("p.csv", "vendor")):
+        x, F = seed_cards[which]
+        np.savetxt(tmp_path / name, np.c_[x, F], delimiter=",", header="Position (m),Load (N)",
+                   comments="")
+    r = _cli(str(tmp_path), "--summary", str(tmp_path / "sum.csv"))
+    assert r.returncode == 0, r.stderr
+    rows = {Path(r["file"]).name: r for r in csv.DictReader(open(tmp_path / "sum.csv"))}
+    assert rows["s.csv"]["card_kind"] == "surface" and rows["p.csv"]["card_kind"] == "pump"

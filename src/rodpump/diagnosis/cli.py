@@ -746,7 +746,7 @@ def _report(args, f, record, label, rec, d, X, src, rows) -> None:
     rows.append({"file": str(f), "record": record or "", "source": src, "state": d.state,
                  "best_state": d.best_state, "confidence": d.confidence,
                  "units_guessed": guessed or "", "model": (d.model or {}).get("name", ""),
-                 "error": ""})
+                 "card_kind": d.extra.get("card_kind", ""), "error": ""})
     if args.plot is not None:
         stem = Path(f).stem + (f"-{record.split()[0]}{record.split()[1]}"
                                if record and len(record.split()) > 1 else "")
@@ -773,14 +773,14 @@ def _json_default(o):
 
 def _write_summary(path, rows) -> None:
     """``--summary FILE``: one row per input (file, record, source, state, best_state,
-    confidence, units_guessed, model, error) as CSV, or as a JSON list when FILE ends with ``.json``."""
+    confidence, units_guessed, model, card_kind, error) as CSV, or as a JSON list when FILE ends with ``.json``."""
     import csv as _csv
     import io as _io
 
     from rodpump.io import atomic_open
 
     cols = ("file", "record", "source", "state", "best_state", "confidence", "units_guessed",
-            "model", "error")
+            "model", "card_kind", "error")
     try:
         if str(path).lower().endswith(".json"):
             text = json.dumps([{c: r.get(c, "") for c in cols} for r in rows], indent=1)
