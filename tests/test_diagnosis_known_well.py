@@ -168,3 +168,45 @@ def test_cli_predict_well_bad_input(tmp_path):
         err = r.stderr.strip().splitlines()
         assert len(err) == 1 and msg in err[0], r.stderr
         assert "Traceback" not in r.stderr
+
+
+@pytest.fixture(scope="module")
+def seed_default_power(tmp_path_factory):
+    """The normal power cycle of seed-default (the simulator's curve) and a fluid-pound one."""
+    from rodpump.config import load_preset
+    from rodpump.simulator.simulation import simulate
+    from rodpump.states import apply_states
+
+    d = tmp_path_factory.mktemp("kw")
+    for name, p in (("normal", load_preset("seed-default")),
+                    ("pound", apply_states(load_preset("seed-default"), "fluid_pound:0.5"))):
+        c = simulate(p, record_all=False).last_cycle
+        np.savetxt(d / f"{name}.csv", np.column_stack([c["t_s"] - c["t_s"][0],
+                                                       c["motor_active_power_W"]]),
+                   delimiter=",", header="t_s,power_W", comments="")
+    return d
+
+
+def test_cli_predict_well_with_the_builtin_model(seed_default_power):
+    """End to end with the shipped known-well model: seed-default's own normal cycle
+    against its design is diagnosed normal (the well-blind power model answers a TV leak
+    there, docs/diagnosis.md), its fluid-pound cycle far from normal, fluid pound among the
+    two most probable states."""
+    from rodpump.diagnosis.reference import builtin_known_well_path
+
+    if not builtin_known_well_path().is_file():
+        pytest.skip("no built-in known-well model in this checkout")
+    d = seed_default_power
+    r = _cli("predict", "--well", "seed-default", "--json", str(d / "normal.csv"),
+             str(d / "pound.csv"))
+    assert r.returncode == 0, r.stderr
+    out = [json.loads(line) for line in r.stdout.splitlines()]
+    assert [o["source"] for o in out] == ["known_well", "known_well"]
+    assert abs(sum(out[0]["probabilities"].values()) - 1.0) < 1e-6
+    assert "kw_rms" in out[0]["features"]
+    assert out[0]["features"]["kw_rms"] < 0.01 < out[1]["features"]["kw_rms"]
+    assert out[0]["best_state"] == "normal"
+    # seed-default is not a population well: its pound (0.5) comes out between fluid pound
+    # and gas lock (both incomplete fillage; 0.34 / 0.38 at 08:15), never normal
+    top2 = sorted(out[1]["probabilities"], key=lambda k: -out[1]["probabilities"][k])[:2]
+    assert "fluid_pound" in top2 and out[1]["probabilities"]["normal"] < 0.05
