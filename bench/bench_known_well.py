@@ -33,8 +33,11 @@ def main(argv=None) -> int:
     ap.add_argument("--wells", type=int, default=20)
     a = ap.parse_args(argv)
     from rodpump.diagnosis.api import builtin_model
-    from rodpump.diagnosis.reference import known_well_rows, load_known_well_model, \
-        simulate_reference
+    from rodpump.diagnosis.reference import (
+        known_well_rows,
+        load_known_well_model,
+        simulate_reference,
+    )
     from rodpump.states.population import sample_well
 
     simulate_reference(sample_well(9, 0), max_cycles=25)    # kernel loaded / compiled

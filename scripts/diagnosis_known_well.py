@@ -188,6 +188,14 @@ def train_set(a, lv):
     return tuple(np.concatenate([p[i] for p in parts]) for i in range(5))
 
 
+def training_hash(d):
+    """SHA-256 of the training set's sample ids, wells and states (diagnosis.model)."""
+    from rodpump.dataset import load
+    from rodpump.diagnosis.model import manifest_hash
+
+    return manifest_hash(load(d, columns=["sample_id", "well_id", "state"]))
+
+
 def fit(M, R, y, w, kind, **kw):
     from rodpump.diagnosis.model import fit_model
     from rodpump.diagnosis.reference import known_well_rows
@@ -294,15 +302,17 @@ def main(argv=None):
         write_json(out / "summary.json", test_sum)
     if "model" in steps and a.model_out:
         M, R, y, w, _ = train_set(a, a.model_level)
-        from rodpump.diagnosis.model import manifest_hash
-
         m = fit(M, R, y, w, a.kind, min_coverage=0.95,
                 grid=grid, **gkw,
-                manifest={"training_set": str(a.train_dir), "design_uncertainty":
-                          UNCERTAINTY[a.model_level].to_dict()})
+                manifest={"training_set": str(a.train_dir),
+                          "training_manifest_sha256": training_hash(a.train_dir),
+                          "training_physics_hash": json.loads(
+                              (Path(a.train_dir) / "manifest.json").read_text())["physics_hash"],
+                          "design_uncertainty": UNCERTAINTY[a.model_level].to_dict(),
+                          "references": "normal cycle of each training well, one draw of "
+                                        f"the {a.model_level} design uncertainty"})
         m.export(a.model_out)
         log(f"wrote {a.model_out} ({Path(a.model_out).stat().st_size / 1e6:.2f} MB)")
-        del manifest_hash
     return 0
 
 
