@@ -133,6 +133,7 @@ def test_cli_reports_the_kind_and_refuses_a_bad_kind(seed_cards, tmp_path):
     assert r.returncode == 0, r.stderr
     o = json.loads(r.stdout)
     assert o["card_kind"] == "pump" and o["card_kind_from"] == "test"
+    assert o["model"]["name"].startswith("builtin:pump-card")
     assert set(o["probabilities"]) == set(COMMON_STATES)
     r = _cli(str(p), "--card-kind", "surface")
     assert r.returncode == 0 and "card kind: surface card (as given by --card-kind)" in r.stdout

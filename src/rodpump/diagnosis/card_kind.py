@@ -290,6 +290,8 @@ def diagnose_card(position_m, load_N, card_kind: str = "auto", meta: dict | None
 
         X = pump_card_row(position_m, load_N)[None]
         d = to_common_states(diagnose_rows(pump_card_model(), X)[0])
+        if getattr(d, "model", None) is not None:     # say which model answered
+            d = replace(d, model={**d.model, "name": "builtin:pump-card (rodpump.analysis)"})
     else:
         try:
             X = card_row(position_m, load_N)[None]

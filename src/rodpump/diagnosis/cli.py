@@ -732,7 +732,7 @@ def _report(args, f, record, label, rec, d, X, src, rows) -> None:
         for note in info.get("notes", []):
             if not note.startswith(("position unit guessed", "load unit guessed",
                                     "power unit guessed", "time unit guessed")):
-                print(f"  note: {note}")
+                print(f"  note: {note.removeprefix('note: ')}")
         if d.extra.get("card_kind"):
             print("  " + _card_kind_line(d.extra))
         if info.get("cycles_in_file"):
