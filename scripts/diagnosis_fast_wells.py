@@ -58,7 +58,14 @@ def fast_well_id(seed: int, i: int) -> int:
     return 900_000_000 + int(seed) * 100_000 + int(i)
 
 
-def fast_samples(n_wells, seed, nn0=(0.3, 0.5), start=0, progress=True):
+def fast_samples(n_wells, seed, nn0=(0.3, 0.5), start=0, progress=True, damping=None,
+                 tag="fast", well_id=None, min_spm=None, per_well=None):
+    """Labelled rows of ``n_wells`` wells of ``seed`` at ``N / N_0`` uniform in ``nn0``
+    (and ``N >= min_spm`` when given), the nine common states each, and the runs refused.
+    ``damping = (lo, hi)``: the rod string's Gibbs damping factor replaced by a log-uniform
+    draw in ``[lo, hi]`` (scripts/diagnosis_slow_wells.py); ``tag`` and ``well_id`` name
+    the rows; ``per_well``: that many of the nine states a well (drawn without
+    replacement), else all nine."""
     from rodpump.config import params_to_dict
     from rodpump.dataset.sample import measure, resample_cycle
     from rodpump.errors import ParameterError, SimulationError
@@ -72,12 +79,29 @@ def fast_samples(n_wells, seed, nn0=(0.3, 0.5), start=0, progress=True):
     for i in range(start, start + n_wells):
         rng = np.random.default_rng([seed, i, 0xFA57])
         r = float(rng.uniform(*nn0))
+        d_damp = (None if damping is None else
+                  float(math.exp(rng.uniform(math.log(damping[0]), math.log(damping[1])))))
         try:
-            p, N0 = at_frequency_ratio(sample_well(seed, i), r)
+            p0 = sample_well(seed, i)
+            if min_spm is not None:
+                from rodpump.states.population import first_mode_spm
+                N0 = first_mode_spm(p0.rods.tapers, p0.fluid.density_kgm3)
+                lo = max(nn0[0], min_spm / N0)
+                if lo > nn0[1]:
+                    raise ParameterError(f"N_0 = {N0:.1f} /min: N/N_0 <= {nn0[1]} is below "
+                                         f"{min_spm} strokes/min")
+                r = float(lo + (r - nn0[0]) / (nn0[1] - nn0[0]) * (nn0[1] - lo))
+            if d_damp is not None:
+                import dataclasses as dc
+                p0 = dc.replace(p0, rods=dc.replace(p0.rods, damping_factor=d_damp))
+            p, N0 = at_frequency_ratio(p0, r)
         except (ParameterError, SimulationError) as e:
             failed[f"well {i}"] = str(e).splitlines()[0][:120]
             continue
-        for k, st in enumerate(COMMON):
+        todo = (list(enumerate(COMMON)) if per_well is None else
+                [(int(k), COMMON[int(k)]) for k in
+                 sorted(rng.choice(len(COMMON), size=per_well, replace=False))])
+        for k, st in todo:
             lo, hi = sev[st]
             s = float(rng.uniform(lo, hi))
             spec = st if lo == hi else f"{st}:{s:.4g}"
@@ -94,10 +118,12 @@ def fast_samples(n_wells, seed, nn0=(0.3, 0.5), start=0, progress=True):
             except (ParameterError, SimulationError) as e:
                 failed[f"{i}/{st}"] = str(e).splitlines()[0][:120]
                 continue
-            row = {"sample_id": f"fast-{seed}-{i:05d}-{k}", "well_id": fast_well_id(seed, i),
+            wid = (well_id or fast_well_id)(seed, i)
+            row = {"sample_id": f"{tag}-{seed}-{i:05d}-{k}", "well_id": wid,
                    "state": st, "states": [st], "severity": s, "spec": spec,
                    "params": json.dumps(params_to_dict(pp), sort_keys=True),
-                   "spm": float(res.summary.spm), "nn0": float(res.summary.spm) / N0}
+                   "spm": float(res.summary.spm), "nn0": float(res.summary.spm) / N0,
+                   "damping_factor": float(pp.rods.damping_factor)}
             row.update({kk: np.asarray(v, np.float32) for kk, v in curves.items()})
             row.update({kk: (np.asarray(v, np.float32) if kk != "sensors" else v)
                         for kk, v in meas.items()})
@@ -106,6 +132,19 @@ def fast_samples(n_wells, seed, nn0=(0.3, 0.5), start=0, progress=True):
             print(f"  well {i}: N/N0 {r:.2f}; {len(rows)} samples, {len(failed)} refused "
                   f"({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
     return rows, failed
+
+
+def write_rows(out, rows, failed):
+    """The pickle ``out`` (atomically) and ``out.failed.json``; a one-line summary."""
+    out = Path(out)
+    tmp = out.with_suffix(out.suffix + ".tmp")
+    with open(tmp, "wb") as fh:
+        pickle.dump(rows, fh)
+    tmp.replace(out)
+    states = {s: sum(r["state"] == s for r in rows) for s in COMMON}
+    print(f"wrote {out}: {len(rows)} samples of {len({r['well_id'] for r in rows})} wells "
+          f"{states}; {len(failed)} runs refused")
+    (out.with_suffix(".failed.json")).write_text(json.dumps(failed, indent=1))
 
 
 def main(argv=None):
@@ -120,15 +159,7 @@ def main(argv=None):
     if not (0.0 < lo < hi < 1.0) or math.isnan(lo + hi):
         ap.error(f"--nn0 = {a.nn0!r}: two ratios 0 < lo < hi < 1")
     rows, failed = fast_samples(a.wells, a.seed, (lo, hi), a.start)
-    out = Path(a.out)
-    tmp = out.with_suffix(out.suffix + ".tmp")
-    with open(tmp, "wb") as fh:
-        pickle.dump(rows, fh)
-    tmp.replace(out)
-    states = {s: sum(r["state"] == s for r in rows) for s in COMMON}
-    print(f"wrote {out}: {len(rows)} samples of {len({r['well_id'] for r in rows})} wells "
-          f"{states}; {len(failed)} runs refused")
-    (out.with_suffix(".failed.json")).write_text(json.dumps(failed, indent=1))
+    write_rows(a.out, rows, failed)
 
 
 if __name__ == "__main__":

@@ -42,7 +42,12 @@ rebuild them and nobody edits them by hand:
    2000 final-train wells above 0.30) that ``scripts/diagnosis_fast_wells.py --out
    WORK/fast-31.pkl --wells 200 --seed 31`` simulates first (``--card-fast-wells 0``: none;
    chosen on a split by well of final-train plus another fast set, seed 32: held-out fast
-   wells 0.249 -> 0.560, held-out final-train wells 0.843 -> 0.840);
+   wells 0.249 -> 0.560, held-out final-train wells 0.843 -> 0.840), and on the slow,
+   well-damped wells (N/N_0 0.03-0.12, Gibbs damping 0.3-0.8: the clean, hardly ringing
+   cards of slow shallow wells, which the population hardly draws) of
+   ``scripts/diagnosis_slow_wells.py --out WORK/slow-41-150.pkl --wells 150 --seed 41``
+   (``--card-slow-wells 0``: none; both sets in one pickle WORK/card-extra-*.pkl, as
+   ``--extra-data`` takes one file; the choice: docs/diagnosis.md "Slow, well-damped wells");
 6. ``rodpump diagnose evaluate --data WORK/test`` of the models -> docs/diagnosis/heldout-*/
    (metrics.json, confusion.png): ``heldout-power`` (the default, on the nine states'
    samples), ``heldout-power-all`` (all 18 states), ``heldout-power-all-common`` (the
@@ -110,6 +115,10 @@ def main():
     ap.add_argument("--card-fast-wells", type=int, default=200, help="near-resonant wells "
                     "(scripts/diagnosis_fast_wells.py, seed 31) added to the card model's "
                     "training set (0: none)")
+    ap.add_argument("--card-slow-wells", type=int, default=150, help="slow, well-damped "
+                    "wells (scripts/diagnosis_slow_wells.py, seed 41: N/N_0 0.03-0.12, Gibbs "
+                    "damping 0.3-0.8, 4 states a well) added to the card model's training set "
+                    "(0: none)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--workdir", default="/tmp/rodpump-builtin")
     ap.add_argument("--train-dir", help="use this existing training set instead of step 1")
@@ -150,17 +159,35 @@ def main():
              "--merge-states", "pump", "--out", models / "power.json.gz"])
     if "card" not in skip:
         fast = []
-        if a.card_fast_wells > 0:
-            fp = work / f"fast-31-{a.card_fast_wells}.pkl"
+        parts = []
+        for n, script, seed, tag in ((a.card_fast_wells, "diagnosis_fast_wells.py", 31, "fast"),
+                                     (a.card_slow_wells, "diagnosis_slow_wells.py", 41, "slow")):
+            if n <= 0:
+                continue
+            fp = work / f"{tag}-{seed}-{n}.pkl"
             if not fp.is_file():
                 work.mkdir(parents=True, exist_ok=True)
-                cmd = [sys.executable, str(ROOT / "scripts/diagnosis_fast_wells.py"),
-                       "--out", str(fp), "--wells", str(a.card_fast_wells), "--seed", "31"]
+                cmd = [sys.executable, str(ROOT / "scripts" / script),
+                       "--out", str(fp), "--wells", str(n), "--seed", str(seed)]
                 print(time.strftime("%H:%M:%S"), "$", " ".join(cmd[1:]), file=sys.stderr,
                       flush=True)
                 env = dict(os.environ)
                 env["PYTHONPATH"] = str(ROOT / "src") + os.pathsep + env.get("PYTHONPATH", "")
                 subprocess.run(cmd, check=True, env=env)
+            parts.append(fp)
+        if len(parts) == 1:
+            fast = ["--extra-data", parts[0]]
+        elif parts:
+            # --extra-data takes one file: the fast and slow wells' rows in one pickle
+            import pickle
+
+            fp = work / ("card-extra-" + "-".join(p.stem for p in parts) + ".pkl")
+            rows = []
+            for p in parts:
+                with open(p, "rb") as fh:
+                    rows += pickle.load(fh)
+            with open(fp, "wb") as fh:
+                pickle.dump(rows, fh)
             fast = ["--extra-data", fp]
         run(["diagnose", "train", "--data", train, "--out", models / "card.json.gz",
              "--source", "card", "--kind", a.kind, "--augment", a.augment_card, "--seed", a.seed,
