@@ -2,6 +2,11 @@
 
     PYTHONPATH=src python scripts/diagnosis_wide_units.py --out FILE.pkl [--wells 450]
         [--seed 41] [--per-well 4] [--start 0]
+    PYTHONPATH=src python scripts/diagnosis_wide_units.py --evaluate FILE.pkl
+        [--model builtin:power] [--json OUT.json]
+
+``--evaluate``: macro recall (most probable state, as ``diagnose evaluate``) of a power
+model on the field records of such a set, overall and by A/C band.
 
 The default population (rodpump.states.population, frozen) puts every conventional well on
 one C-320D-256-120 sheet scaled by the stroke, with the front/rear arm ratio A/C drawn in
@@ -154,14 +159,54 @@ def wide_samples(n_wells, seed, per_well=4, start=0, progress=True):
     return rows, failed
 
 
+#: A/C bands of the --evaluate report [-]
+BANDS = ((0.80, 1.00), (1.00, 1.22), (1.22, 1.45), (1.45, 1.80))
+
+
+def evaluate(path, model="builtin:power"):
+    """Macro recall of ``model`` on the field power records of the set ``path``, overall
+    and by A/C band: ``{band: (macro recall, samples)}``."""
+    from rodpump.diagnosis import data as D
+    from rodpump.diagnosis.api import diagnose_rows, resolve_model
+
+    rows = D.load_samples(path)
+    rows = rows.to_dict("records") if hasattr(rows, "to_dict") else list(rows)
+    m = resolve_model(model, "power")
+    best = np.array([d.best_state for d in diagnose_rows(m, D.power_matrix(rows, measured=True))])
+    y = np.array([r["state"] for r in rows])
+    ac = np.array([r["a_over_c"] for r in rows])
+
+    def macro(k):
+        rec = [np.mean(best[k & (y == s)] == s) for s in COMMON if np.any(k & (y == s))]
+        return float(np.mean(rec)), int(k.sum())
+
+    out = {"all": macro(np.ones(y.size, bool))}
+    for lo, hi in BANDS:
+        out[f"A/C {lo:.2f}-{hi:.2f}"] = macro((ac >= lo) & (ac < hi))
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", required=True)
+    ap.add_argument("--out")
+    ap.add_argument("--evaluate", help="a set written by this script: report a model on it")
+    ap.add_argument("--model", default="builtin:power")
+    ap.add_argument("--json", help="with --evaluate: write the report here")
     ap.add_argument("--wells", type=int, default=450)
     ap.add_argument("--seed", type=int, default=41)
     ap.add_argument("--per-well", type=int, default=4)
     ap.add_argument("--start", type=int, default=0)
     a = ap.parse_args(argv)
+    if a.evaluate:
+        res = evaluate(a.evaluate, a.model)
+        for k, (mr, n) in res.items():
+            print(f"{k:16s} macro recall {mr:.3f}  ({n} samples)")
+        if a.json:
+            Path(a.json).write_text(json.dumps({"model": a.model, "set": a.evaluate,
+                                                "macro_recall": res}, indent=1) + "\n")
+        return
+    if not a.out:
+        ap.error("--out is required (or --evaluate)")
     if a.wells < 1 or not 1 <= a.per_well <= 9:
         ap.error(f"--wells = {a.wells} (>= 1), --per-well = {a.per_well} (1-9)")
     rows, failed = wide_samples(a.wells, a.seed, a.per_well, a.start)

@@ -4,6 +4,7 @@
         [--n-test 1000] [--seed 9] [--workdir /tmp/rodpump-builtin] [--workers 2]
         [--power-kind cnn] [--power-merge pump] [--kind svm] [--augment-power 3]
         [--augment-card 3] [--epochs 40] [--train-dir DIR --test-dir DIR] [--skip STEPS]
+        [--power-wide-units 0]
 
 The shipped files are made by exactly these commands (printed as they run), so anyone can
 rebuild them and nobody edits them by hand:
@@ -32,7 +33,15 @@ rebuild them and nobody edits them by hand:
    mapping), the nine-state CNN's abstention threshold.  Both CNNs are trained with PyTorch
    (the ``cnn`` extra) and shipped as numpy weights.  These choices (nine-state CNN,
    18-state CNN summed, their mean) were made on a split BY WELL of the training set
-   (docs/diagnosis.md), never on the held-out set of step 2.  The seed's SVM baseline
+   (docs/diagnosis.md), never on the held-out set of step 2.  ``--power-wide-units N``
+   (default 0: OFF, the shipped models have none) trains both power CNNs also on
+   ``--extra-data WORK/wide-41-N.pkl``: N wells on pumping units of OTHER PROPORTIONS (A/C
+   0.80-1.80, P/C 1.00-1.55; the frozen population's units have A/C 1.22-1.45) that
+   ``scripts/diagnosis_wide_units.py --out WORK/wide-41-N.pkl --wells N --seed 41``
+   simulates first.  Tried with N = 450 (issue 9g, docs/diagnosis.md "Units of other
+   proportions"): held-out wide-unit wells (seed 42) 0.704 -> 0.768, but the held-out set of
+   step 2 0.799 -> 0.776 and seed-default's normal curve still hitting top: not shipped.
+   The seed's SVM baseline
    ``--kind svm --augment 3`` (all 18 states) is trained last (WORK/power-svm.json.gz,
    evaluated, not shipped; ``--power-kind svm`` ships SVMs instead of CNNs);
 5. ``--source card --states <the nine common states> --min-coverage 0.98
@@ -110,6 +119,9 @@ def main():
     ap.add_argument("--card-fast-wells", type=int, default=200, help="near-resonant wells "
                     "(scripts/diagnosis_fast_wells.py, seed 31) added to the card model's "
                     "training set (0: none)")
+    ap.add_argument("--power-wide-units", type=int, default=0, help="wells on pumping "
+                    "units of other proportions (scripts/diagnosis_wide_units.py, seed 41) "
+                    "added to both power CNNs' training sets (default 0: none, as shipped)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--workdir", default="/tmp/rodpump-builtin")
     ap.add_argument("--train-dir", help="use this existing training set instead of step 1")
@@ -137,6 +149,18 @@ def main():
     extra = ["--epochs", a.epochs] if a.power_kind == "cnn" else []
     common = ["--source", "power", "--kind", a.power_kind, "--augment", a.augment_power,
               "--seed", a.seed, "--min-coverage", a.min_coverage, *extra]
+    if a.power_wide_units > 0 and not {"power", "power-all"} <= skip:
+        wp = work / f"wide-41-{a.power_wide_units}.pkl"
+        if not wp.is_file():
+            work.mkdir(parents=True, exist_ok=True)
+            cmd = [sys.executable, str(ROOT / "scripts/diagnosis_wide_units.py"),
+                   "--out", str(wp), "--wells", str(a.power_wide_units), "--seed", "41"]
+            print(time.strftime("%H:%M:%S"), "$", " ".join(cmd[1:]), file=sys.stderr,
+                  flush=True)
+            env = dict(os.environ)
+            env["PYTHONPATH"] = str(ROOT / "src") + os.pathsep + env.get("PYTHONPATH", "")
+            subprocess.run(cmd, check=True, env=env)
+        common += ["--extra-data", wp]
     if "power-all" not in skip:
         run(["diagnose", "train", "--data", train, "--out", models / "power-all.json.gz",
              *common])

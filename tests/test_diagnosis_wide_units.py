@@ -84,3 +84,6 @@ def test_script_writes_extra_data(tmp_path):
     assert 1 <= len(rows) <= 4
     assert all(r["state"] in W.COMMON and len(r["power_W"]) == 200 for r in rows)
     assert all(W.A_OVER_C[0] <= r["a_over_c"] <= W.A_OVER_C[1] for r in rows)
+    res = W.evaluate(out, "builtin:power")
+    assert res["all"][1] == len(rows) and 0.0 <= res["all"][0] <= 1.0
+    assert sum(n for k, (_, n) in res.items() if k != "all") == len(rows)
