@@ -437,6 +437,17 @@ def test_cli_train_and_evaluate(tmp_path):
     r = _cli("evaluate", "--model", str(tmp_path / "nope.json"), "--data",
              str(tmp_path / "set.pkl"))
     assert r.returncode == 2 and "does not exist" in r.stderr
+    # one record the input checks refuse (a flat power curve) is left out and listed; the
+    # others are still scored (it used to abort the whole evaluation)
+    samples[3] = dict(samples[3], power_W=np.full(128, 5000.0))
+    with open(tmp_path / "bad.pkl", "wb") as f:
+        pickle.dump(samples, f)
+    r = _cli("evaluate", "--model", str(tmp_path / "m.json.gz"), "--data",
+             str(tmp_path / "bad.pkl"), "--out", str(tmp_path / "ev2"))
+    assert r.returncode == 0, r.stderr
+    m2 = json.loads((tmp_path / "ev2" / "metrics.json").read_text())
+    assert m2["n_refused_by_input_checks"] == 1 and m2["n"] == len(samples) - 1
+    assert "refused by the input checks" in r.stderr
 
 
 def test_model_of_another_feature_version_is_refused(tmp_path):

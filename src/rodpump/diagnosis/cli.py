@@ -357,9 +357,16 @@ def _cmd_evaluate(args) -> int:
             raise ParameterError(f"--data = {args.data!r} has no sample of the states the "
                                  f"model knows ({', '.join(m.classes)})")
     samples = _select_states(samples, states)
-    X, y, _ = _inputs(samples, m.source, args.signals == "measured")
+    # a record the input checks refuse (e.g. a card that does not close after an extreme
+    # sensor lag) is left out and listed, as in `train`, instead of aborting the whole set
+    X, y, _, refused = _inputs_checked(samples, m.source, args.signals == "measured")
     res = evaluate_model(m, X, y)
     res["n_left_out_unknown_states"] = int(n_all - len(samples))
+    res["n_refused_by_input_checks"] = len(refused)
+    res["refused"] = refused[:50]
+    if refused:
+        print(f"rodpump: {len(refused)} of {len(samples)} records refused by the input checks "
+              f"and left out (first: {refused[0]})", file=sys.stderr)
     res["signals"] = args.signals
     res["table8"] = seed_table8_side_by_side(res)
     res["data"] = str(args.data)
