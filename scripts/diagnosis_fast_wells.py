@@ -58,6 +58,35 @@ def fast_well_id(seed: int, i: int) -> int:
     return 900_000_000 + int(seed) * 100_000 + int(i)
 
 
+def labelled_sample(p, state, sev, rng):
+    """One labelled sample of ``state`` on the well ``p``, as the dataset makes it.
+
+    The severity is drawn uniformly in ``sev[state]`` (the dataset's range), the state
+    applied (:func:`rodpump.states.apply_states`), the well simulated to its periodic
+    steady state, the last cycle resampled to 200 points and measured with the field
+    sensor models (:func:`rodpump.dataset.sample.measure`).  Returns ``(severity, spec,
+    params, result, curves, measured)``; raises ``SimulationError`` when the well does not
+    settle or gives non-finite curves (``ParameterError`` for a state it refuses)."""
+    from rodpump.dataset.sample import measure, resample_cycle
+    from rodpump.errors import SimulationError
+    from rodpump.simulator.simulation import simulate
+    from rodpump.states import apply_states
+
+    lo, hi = sev[state]
+    s = float(rng.uniform(lo, hi))
+    spec = state if lo == hi else f"{state}:{s:.4g}"
+    pp = apply_states(p, spec)
+    res = simulate(pp, record_all=False)
+    if not res.converged:
+        raise SimulationError("no periodic steady state")
+    c = res.last_cycle
+    curves = resample_cycle(c, 200)
+    if not all(np.all(np.isfinite(v)) for v in curves.values()):
+        raise SimulationError("non-finite curves")
+    meas = measure(c, pp, int(rng.integers(2**31)))
+    return s, spec, pp, res, curves, meas
+
+
 def fast_samples(n_wells, seed, nn0=(0.3, 0.5), start=0, progress=True, damping=None,
                  tag="fast", well_id=None, min_spm=None, per_well=None):
     """Labelled rows of ``n_wells`` wells of ``seed`` at ``N / N_0`` uniform in ``nn0``
@@ -67,10 +96,8 @@ def fast_samples(n_wells, seed, nn0=(0.3, 0.5), start=0, progress=True, damping=
     the rows; ``per_well``: that many of the nine states a well (drawn without
     replacement), else all nine."""
     from rodpump.config import params_to_dict
-    from rodpump.dataset.sample import measure, resample_cycle
     from rodpump.errors import ParameterError, SimulationError
-    from rodpump.simulator.simulation import simulate
-    from rodpump.states import apply_states, list_states
+    from rodpump.states import list_states
     from rodpump.states.population import sample_well
 
     sev = {s.name: (s.severity_min, s.severity_max) for s in list_states()}
@@ -102,19 +129,8 @@ def fast_samples(n_wells, seed, nn0=(0.3, 0.5), start=0, progress=True, damping=
                 [(int(k), COMMON[int(k)]) for k in
                  sorted(rng.choice(len(COMMON), size=per_well, replace=False))])
         for k, st in todo:
-            lo, hi = sev[st]
-            s = float(rng.uniform(lo, hi))
-            spec = st if lo == hi else f"{st}:{s:.4g}"
             try:
-                pp = apply_states(p, spec)
-                res = simulate(pp, record_all=False)
-                if not res.converged:
-                    raise SimulationError("no periodic steady state")
-                c = res.last_cycle
-                curves = resample_cycle(c, 200)
-                if not all(np.all(np.isfinite(v)) for v in curves.values()):
-                    raise SimulationError("non-finite curves")
-                meas = measure(c, pp, int(rng.integers(2**31)))
+                s, spec, pp, res, curves, meas = labelled_sample(p, st, sev, rng)
             except (ParameterError, SimulationError) as e:
                 failed[f"{i}/{st}"] = str(e).splitlines()[0][:120]
                 continue

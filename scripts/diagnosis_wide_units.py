@@ -54,6 +54,9 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from diagnosis_fast_wells import labelled_sample  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 G = 9.80665
 COMMON = ("normal", "gas_interference", "fluid_pound", "travelling_valve_leak",
@@ -107,10 +110,9 @@ def wide_well_id(seed: int, i: int) -> int:
 
 def wide_samples(n_wells, seed, per_well=4, start=0, progress=True):
     from rodpump.config import params_to_dict
-    from rodpump.dataset.sample import measure, resample_cycle
     from rodpump.errors import ParameterError, SimulationError
     from rodpump.simulator.simulation import simulate
-    from rodpump.states import apply_states, list_states
+    from rodpump.states import list_states
     from rodpump.states.population import sample_well
 
     sev = {s.name: (s.severity_min, s.severity_max) for s in list_states()}
@@ -128,19 +130,8 @@ def wide_samples(n_wells, seed, per_well=4, start=0, progress=True):
             continue
         for k in rng.choice(len(COMMON), size=min(per_well, len(COMMON)), replace=False):
             st = COMMON[int(k)]
-            lo, hi = sev[st]
-            s = float(rng.uniform(lo, hi))
-            spec = st if lo == hi else f"{st}:{s:.4g}"
             try:
-                pp = apply_states(p, spec)
-                res = simulate(pp, record_all=False)
-                if not res.converged:
-                    raise SimulationError("no periodic steady state")
-                c = res.last_cycle
-                curves = resample_cycle(c, 200)
-                if not all(np.all(np.isfinite(v)) for v in curves.values()):
-                    raise SimulationError("non-finite curves")
-                meas = measure(c, pp, int(rng.integers(2**31)))
+                s, spec, pp, res, curves, meas = labelled_sample(p, st, sev, rng)
             except (ParameterError, SimulationError) as e:
                 failed[f"{i}/{st}"] = str(e).splitlines()[0][:120]
                 continue
