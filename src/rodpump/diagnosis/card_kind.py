@@ -66,6 +66,18 @@ PUMP_TO_COMMON = {"gas_lock": "gas_interference"}
 _MODEL: dict = {}
 
 
+
+def _finite_card(position_m, load_N):
+    """Position [m] and load [N] as flat float arrays of equal length, missing samples
+    (NaN in either) dropped."""
+    x = np.asarray(position_m, dtype=float).reshape(-1)
+    F = np.asarray(load_N, dtype=float).reshape(-1)
+    if x.shape != F.shape:
+        raise ParameterError(f"card position and load differ in length ({x.size} and "
+                             f"{F.size} samples)")
+    ok = np.isfinite(x) & np.isfinite(F)
+    return x[ok], F[ok]
+
 def check_card_kind(value) -> str:
     """``value`` if it is one of :data:`CARD_KINDS`, else a one-line ParameterError."""
     if value is None:
@@ -88,13 +100,7 @@ def load_level_ratios(position_m, load_N) -> np.ndarray:
     """
     from rodpump.analysis.pumpcard import load_levels
 
-    x = np.asarray(position_m, dtype=float).reshape(-1)
-    F = np.asarray(load_N, dtype=float).reshape(-1)
-    if x.shape != F.shape:
-        raise ParameterError(f"card position and load differ in length ({x.size} and "
-                             f"{F.size} samples)")
-    ok = np.isfinite(x) & np.isfinite(F)
-    x, F = x[ok], F[ok]
+    x, F = _finite_card(position_m, load_N)
     R = float(np.ptp(F)) if F.size else 0.0
     if F.size < 3 or not R > 0:
         raise ParameterError("card load is constant or has fewer than 3 samples: no load "
@@ -212,13 +218,7 @@ def pump_card_row(position_m, load_N) -> np.ndarray:
     from rodpump.analysis.diagnose import mid_upstroke_start
     from rodpump.diagnosis.features import card_row
 
-    x = np.asarray(position_m, dtype=float).reshape(-1)
-    F = np.asarray(load_N, dtype=float).reshape(-1)
-    if x.shape != F.shape:
-        raise ParameterError(f"card position and load differ in length ({x.size} and "
-                             f"{F.size} samples)")
-    ok = np.isfinite(x) & np.isfinite(F)
-    x, F = x[ok], F[ok]
+    x, F = _finite_card(position_m, load_N)
     # time order forward: a pump (and a polished rod) does positive work over the cycle,
     # so a card whose samples enclose a negative area was stored backwards
     if x.size > 2 and np.sum(0.5 * (F + np.roll(F, -1)) * (np.roll(x, -1) - x)) < 0:
