@@ -202,6 +202,7 @@ def test_cli_predict_well_with_the_builtin_model(seed_default_power):
     assert r.returncode == 0, r.stderr
     out = [json.loads(line) for line in r.stdout.splitlines()]
     assert [o["source"] for o in out] == ["known_well", "known_well"]
+    assert out[0]["model"]["name"] == "builtin:known-well"
     assert abs(sum(out[0]["probabilities"].values()) - 1.0) < 1e-6
     assert "kw_rms" in out[0]["features"]
     assert out[0]["features"]["kw_rms"] < 0.01 < out[1]["features"]["kw_rms"]

@@ -421,6 +421,10 @@ def load_known_well_model(path=None):
     if m.source != "known_well":
         raise ParameterError(f"--model = {str(path)!r} diagnoses from {m.source}; --well needs "
                              "a known-well model (scripts/diagnosis_known_well.py)")
+    try:        # which model answered, in predict's output (as api.resolve_model names them)
+        m.label = "builtin:known-well" if path is None else str(path)
+    except AttributeError:
+        pass
     return m
 
 
