@@ -47,7 +47,6 @@ import argparse
 import dataclasses as dc
 import json
 import math
-import pickle
 import sys
 import time
 from pathlib import Path
@@ -55,13 +54,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from diagnosis_fast_wells import labelled_sample  # noqa: E402
+from diagnosis_fast_wells import COMMON, labelled_sample, write_rows  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 G = 9.80665
-COMMON = ("normal", "gas_interference", "fluid_pound", "travelling_valve_leak",
-          "standing_valve_leak", "double_valve_leak", "hitting_top", "hitting_bottom",
-          "rod_parting")
 #: the drawn proportions [-] (front arm / rear arm, pitman / rear arm)
 A_OVER_C = (0.80, 1.80)
 P_OVER_C = (1.00, 1.55)
@@ -201,15 +197,7 @@ def main(argv=None):
     if a.wells < 1 or not 1 <= a.per_well <= 9:
         ap.error(f"--wells = {a.wells} (>= 1), --per-well = {a.per_well} (1-9)")
     rows, failed = wide_samples(a.wells, a.seed, a.per_well, a.start)
-    out = Path(a.out)
-    tmp = out.with_suffix(out.suffix + ".tmp")
-    with open(tmp, "wb") as fh:
-        pickle.dump(rows, fh)
-    tmp.replace(out)
-    states = {s: sum(r["state"] == s for r in rows) for s in COMMON}
-    print(f"wrote {out}: {len(rows)} samples of {len({r['well_id'] for r in rows})} wells "
-          f"{states}; {len(failed)} runs refused")
-    (out.with_suffix(".failed.json")).write_text(json.dumps(failed, indent=1))
+    write_rows(a.out, rows, failed)
 
 
 if __name__ == "__main__":
