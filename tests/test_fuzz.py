@@ -17,7 +17,7 @@ import os
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
 from rodpump.config import (
@@ -285,3 +285,177 @@ def test_a_list_option_of_blanks_and_commas_is_refused(tmp_path_factory, blank, 
     lines = err.getvalue().strip().splitlines()
     assert rc == 2 and len(lines) == 1 and f"{cmd[-1]} = " in lines[0], (cmd, blank, lines)
     assert not (d / "o").exists()
+
+
+# ---- newer inputs: sample_well's liquid rate, speed-profile and fleet alarms options ----------
+#: parameters whose documented range includes inf (no saturation, no iron loss)
+INF_ALLOWED = {"motor.saturation_flux_Vs", "motor.R_fe_ohm"}
+
+
+def _finite_numbers(d, path=""):
+    """Every number of a nested parameter dict, with its dotted name, is finite (or an inf
+    that the parameter documents)."""
+    if isinstance(d, dict):
+        for k, v in d.items():
+            _finite_numbers(v, f"{path}.{k}" if path else str(k))
+    elif isinstance(d, (list, tuple)):
+        for i, v in enumerate(d):
+            _finite_numbers(v, f"{path}.{i}")
+    elif isinstance(d, (int, float)) and not isinstance(d, bool):
+        assert math.isfinite(d) or (d == math.inf and path in INF_ALLOWED), (path, d)
+
+
+@FUZZ
+@given(q=st.one_of(st.floats(1.0, 400.0), st.floats(allow_nan=True, allow_infinity=True),
+                   st.integers(-10, 10**4), st.floats(1.0, 400.0).map(np.float64)),
+       seed=st.integers(0, 30), index=st.integers(0, 300))
+def test_sample_well_liquid_rate_gives_a_finite_well_or_is_refused(q, seed, index):
+    """``sample_well(..., liquid_rate_m3d=q)``: inside PRODUCTION_RANGE_M3D a well whose
+    every parameter is finite; outside it (NaN, inf, <= 0, too high) one line naming the
+    parameter, the value and the range."""
+    from rodpump.states.population import PRODUCTION_RANGE_M3D, sample_well
+
+    lo, hi = PRODUCTION_RANGE_M3D
+    try:
+        p = sample_well(seed, index, liquid_rate_m3d=q)
+    except ParameterError as e:
+        event("refused")
+        msg = _one_line(e)
+        assert not lo <= q <= hi, msg
+        assert msg.startswith(f"liquid_rate_m3d = {q!r} ") and f"[{lo:g}, {hi:g}]" in msg, msg
+        return
+    assert lo <= q <= hi
+    assert p.name == f"pop-{seed}-{index}"
+    _finite_numbers(params_to_dict(p))
+    assert p.pump.plunger_diameter_m > 0 and p.wellbore.pump_depth_m > 0
+
+
+@pytest.mark.xfail(strict=True, raises=TypeError,
+                   reason="sample_well compares liquid_rate_m3d with its range before checking "
+                          "that it is a number: TypeError instead of ParameterError")
+@pytest.mark.parametrize("q", ["50", "50 m3/d", [50.0], 1j])
+def test_sample_well_liquid_rate_of_a_wrong_kind_is_refused_in_one_line(q):
+    from rodpump.states.population import sample_well
+
+    with pytest.raises(ParameterError) as e:
+        sample_well(9, 3, liquid_rate_m3d=q)
+    assert _one_line(e.value).startswith("liquid_rate_m3d = ")
+
+
+def _cli_run(argv):
+    import contextlib
+    import io
+
+    from rodpump.cli import main
+
+    err, out = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+        try:
+            rc = main(argv)
+        except SystemExit as e:  # argparse
+            rc = e.code
+    return rc, err.getvalue().strip(), out.getvalue()
+
+
+#: option -> (good values, bad values) of `energy speed-profile`
+SPEED_PROFILE_OPTIONS = {
+    "--shape": (["sine", "square", "bottom", "reversals"], ["Sine", "", "cosine", "-1"]),
+    "--direction": (["1", "-1", "+1"], ["0", "2", "x", "1.0", ""]),
+    "--variations": (["0.2", "0.1,0.3", "0.5"], ["0", "nan", "0.5,0.6", "0.1,,0.2", "-0.1"]),
+}
+
+
+@st.composite
+def speed_profile_argv(draw):
+    """Options of `energy speed-profile`, each left out, good or bad (good more often)."""
+    groups, bad = [], []
+    for opt, (good, wrong) in SPEED_PROFILE_OPTIONS.items():
+        kind = draw(st.sampled_from(["out", "good", "good", "bad"]))
+        if kind != "out":
+            v = draw(st.sampled_from(good if kind == "good" else wrong))
+            groups.append([opt, v] if not v.startswith("-") else [f"{opt}={v}"])
+            bad += [opt] if kind == "bad" else []
+    flag = draw(st.sampled_from(["", "--rebalance", "--rebalance", "--rebalance=1"]))
+    groups += [[flag]] if flag else []
+    bad += ["--rebalance"] if "=" in flag else []
+    return [a for g in draw(st.permutations(groups)) for a in g], bad
+
+
+@FUZZ
+@given(case=speed_profile_argv())
+def test_speed_profile_shape_direction_rebalance_reach_the_study_or_exit_2(tmp_path_factory,
+                                                                           case):
+    """``energy speed-profile --shape/--direction/--rebalance`` (and --variations): a bad
+    value is exit 2 with one line naming the option; good ones reach the study as given.
+    The study itself (tens of seconds) is replaced by a spy: this checks the command line."""
+    import rodpump.energy.speed as speed
+
+    argv, bad = case
+    seen = {}
+
+    def spy(p, ks, **kw):
+        seen.update(kw, ks=list(ks))
+        raise SimulationError("spy: the study was reached")
+
+    out = tmp_path_factory.mktemp("sp") / "o"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(speed, "speed_profile_study", spy)
+        rc, err, _ = _cli_run(["energy", "speed-profile", "--quiet", "--out", str(out), *argv])
+    lines = err.splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, (argv, rc, err)
+    event(f"exit {rc}")
+    if not bad:
+        assert rc == 3 and "spy" in err, (argv, rc, err)
+
+        def given_(opt, default):
+            vals = [a.split("=", 1)[1] if "=" in a else argv[i + 1]
+                    for i, a in enumerate(argv) if a.split("=", 1)[0] == opt]
+            return vals[-1] if vals else default
+
+        assert seen["shape"] == given_("--shape", "sine"), (argv, seen)
+        assert type(seen["direction"]) is int, (argv, seen)
+        assert seen["direction"] == int(given_("--direction", "1")), (argv, seen)
+        assert seen["rebalance"] is ("--rebalance" in argv), (argv, seen)
+        assert seen["ks"] == [float(x) for x in given_("--variations", "0.1,0.2,0.3").split(",")]
+        return
+    assert rc == 2 and not seen, (argv, rc, err)
+    assert any(f"{opt}" in lines[0] for opt in bad), (argv, lines)
+
+
+@pytest.fixture(scope="module")
+def empty_fleet_store(tmp_path_factory):
+    pytest.importorskip("sqlalchemy")
+    pytest.importorskip("alembic")
+    from rodpump.fleet.store import open_store
+
+    path = tmp_path_factory.mktemp("fleet") / "fleet.sqlite"
+    with open_store(str(path)):
+        pass
+    return str(path)
+
+
+@FUZZ
+@given(k=st.one_of(st.none(), st.integers(-3, 1005), st.sampled_from(["x", "2.5", "1e3", ""])),
+       m=st.one_of(st.none(), st.integers(-3, 1005), st.sampled_from(["x", "2.5", "nan"])))
+def test_fleet_alarms_persist_k_m_run_or_exit_2_naming_the_option(empty_fleet_store, k, m):
+    """``fleet alarms --persist-k K --persist-m M``: 1 <= K <= M <= 1000 evaluates (an empty
+    store: no alarms); anything else is exit 2, one line naming the option and its value."""
+    argv = ["fleet", "--db", empty_fleet_store, "alarms"]
+    argv += [] if k is None else ["--persist-k", str(k)]
+    argv += [] if m is None else ["--persist-m", str(m)]
+    rc, err, out = _cli_run(argv)
+    event(f"exit {rc}")
+    kk, mm = 2 if k is None else k, 3 if m is None else m
+    if isinstance(kk, int) and isinstance(mm, int) and 1 <= mm <= 1000 and 1 <= kk <= mm:
+        assert rc == 0 and out.startswith("0 alarms"), (argv, rc, err)
+        return
+    lines = err.splitlines()
+    assert rc == 2 and len(lines) == 1 and "Traceback" not in err, (argv, rc, err)
+    if not isinstance(kk, int):         # argparse reads --persist-k first
+        assert f"--persist-k: '{kk}' is not a whole number (allowed 1 to" in lines[0], lines
+    elif not isinstance(mm, int):
+        assert f"--persist-m: '{mm}' is not a whole number (allowed 1 to 1000)" in lines[0], lines
+    elif not 1 <= mm <= 1000:
+        assert f"--persist-m = {mm} " in lines[0] and "[1, 1000]" in lines[0], lines
+    else:
+        assert f"--persist-k = {kk} " in lines[0] and f"[1, {mm}]" in lines[0], lines

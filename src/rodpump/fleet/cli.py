@@ -77,12 +77,28 @@ def _cmd_analyze(args) -> int:
     return 0
 
 
-def _cmd_alarms(args) -> int:
-    from rodpump.fleet.alarms import AlarmRules, evaluate_alarms, wells_to_look_at
+def _alarm_rules(args):
+    """The alarm rules of the command's options; a refused value is named by its option
+    (``--persist-k = 4 ...``), not by the rule's field."""
+    from rodpump.fleet.alarms import AlarmRules
 
-    rules = AlarmRules(n_cards=args.n_cards, persist_k=args.persist_k,
-                       persist_m=args.persist_m, fillage_set_point=args.fillage_set_point,
-                       card_missing_h=args.card_missing_h)
+    opts = {"n_cards": args.n_cards, "persist_k": args.persist_k, "persist_m": args.persist_m,
+            "fillage_set_point": args.fillage_set_point, "card_missing_h": args.card_missing_h}
+    try:
+        return AlarmRules(**opts)
+    except ParameterError as e:
+        msg = str(e)
+        for k in opts:
+            if msg.startswith(f"{k} = "):
+                tail = " (at most --persist-m)" if k == "persist_k" else ""
+                raise ParameterError(f"--{k.replace('_', '-')}{msg[len(k):]}{tail}") from None
+        raise
+
+
+def _cmd_alarms(args) -> int:
+    from rodpump.fleet.alarms import evaluate_alarms, wells_to_look_at
+
+    rules = _alarm_rules(args)
     with _store(args, must_exist=True) as st:
         n = evaluate_alarms(st, rules)
         ranked = wells_to_look_at(st)
@@ -206,6 +222,19 @@ def _cmd_watch(args) -> int:
     return 0
 
 
+def _whole_number(allowed: str):
+    """An argparse ``type`` for a count: text that is no whole number is refused with the
+    allowed range (``'x' is not a whole number (allowed 1 to 1000)``)."""
+    def whole_number(text):
+        try:
+            return int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{text!r} is not a whole number (allowed {allowed})") from None
+
+    return whole_number
+
+
 def add_commands(sub, well_args) -> None:
     """Register ``rodpump fleet ...``."""
     fp = sub.add_parser("fleet", help="fleet surveillance: store, ingest, analysis on arrival, "
@@ -270,10 +299,10 @@ def add_commands(sub, well_args) -> None:
     sp.add_argument("--n-cards", type=int, default=3,
                     help="consecutive cards to raise or clear a set-point alarm (fillage, "
                          "torque, rod stress; default 3)")
-    sp.add_argument("--persist-k", type=int, default=2,
+    sp.add_argument("--persist-k", type=_whole_number("1 to --persist-m"), default=2,
                     help="card_changed / state_changed raise when the change is on K of the "
                          "last M cards (default K = 2)")
-    sp.add_argument("--persist-m", type=int, default=3,
+    sp.add_argument("--persist-m", type=_whole_number("1 to 1000"), default=3,
                     help="... of the last M cards, and clear after M cards without it "
                          "(default M = 3)")
     sp.add_argument("--fillage-set-point", type=float, default=0.7,
