@@ -504,6 +504,20 @@ def _features(xp, Fp, params, spm):
         P_casing=params.reservoir.casing_pressure_Pa)
 
 
+def _bisect(below, lo: float, hi: float, tol: float = 1e-4) -> float:
+    """The damping factor D of a sign change in [lo, hi], halved at most 40 times until
+    narrower than ``tol``; ``below(D)`` is true where the root lies above D."""
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if below(mid):
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < tol:
+            break
+    return 0.5 * (lo + hi)
+
+
 def _match_damping(run, model, params, per, fluid_level_m=None):
     """Damping factor whose pump-card work equals the hydraulic work (bisection).
 
@@ -541,15 +555,7 @@ def _match_damping(run, model, params, per, fluid_level_m=None):
         return model, ("energy-matched damping has no solution in D = [0, 2] for this card "
                        f"(residual {g_lo:.3g} J at 0, {g_hi:.3g} J at 2); kept D = "
                        f"{model.damping_factor:g} from the parameters")
-    for _ in range(40):
-        mid = 0.5 * (lo + hi)
-        if g(mid) > 0:
-            lo = mid
-        else:
-            hi = mid
-        if hi - lo < 1e-4:
-            break
-    return model.with_damping(0.5 * (lo + hi)), None
+    return model.with_damping(_bisect(lambda D: g(D) > 0, lo, hi)), None
 
 
 def _downstroke_damping(run, model, params, per):
@@ -576,15 +582,7 @@ def _downstroke_damping(run, model, params, per):
                        f"({g_lo:.3g} N at 0: a load-cell offset, a wrong rod string or no "
                        f"travelling-valve opening); kept D = {model.damping_factor:g} from "
                        f"the parameters")
-    for _ in range(40):
-        mid = 0.5 * (lo + hi)
-        if g(mid) < 0:
-            lo = mid
-        else:
-            hi = mid
-        if hi - lo < 1e-4:
-            break
-    return model.with_damping(0.5 * (lo + hi)), None
+    return model.with_damping(_bisect(lambda D: g(D) < 0, lo, hi)), None
 
 
 def _checks(x, F, feats, model, params, up, dn) -> list[Check]:
