@@ -27,3 +27,20 @@ def seed_result(seed_params):
     from rodpump.simulator.simulation import simulate
 
     return simulate(seed_params)
+
+
+@pytest.fixture
+def supply_through_file(seed_params, tmp_path):
+    """``supply_through_file(**fields)``: seed-default with these supply fields, written to
+    a parameter file and read back (the parameters as read)."""
+    from dataclasses import replace
+
+    from rodpump.config import params_to_toml, resolve_params
+
+    def through(**fields):
+        q = replace(seed_params, supply=replace(seed_params.supply, **fields))
+        f = tmp_path / "w.toml"
+        f.write_text(params_to_toml(q))
+        return resolve_params(None, str(f), [])
+
+    return through

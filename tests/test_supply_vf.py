@@ -120,26 +120,22 @@ def test_speed_profile_in_the_kernel(seed_result):
     assert r.summary.spm == pytest.approx(seed_result.summary.spm, rel=0.01)
 
 
-def test_speed_profile_bad_input():
-    with pytest.raises(ParameterError, match="supply.speed_profile needs supply.kind"):
-        GridSupply(speed_profile=(1.0, 0.8))
-    with pytest.raises(ParameterError, match=r"supply.speed_profile\[1\]"):
-        GridSupply(kind="vf", speed_profile=(1.0, 0.1))
-    with pytest.raises(ParameterError, match="supply.speed_profile has 1 values"):
-        GridSupply(kind="vf", speed_profile=(1.0,))
-    with pytest.raises(ParameterError, match="two profiles"):
-        GridSupply(kind="vf", speed_variation=0.1, speed_profile=(1.0, 0.8))
+@pytest.mark.parametrize("kw, match", [
+    (dict(speed_profile=(1.0, 0.8)), "supply.speed_profile needs supply.kind"),
+    (dict(kind="vf", speed_profile=(1.0, 0.1)), r"supply.speed_profile\[1\]"),
+    (dict(kind="vf", speed_profile=(1.0,)), "supply.speed_profile has 1 values"),
+    (dict(kind="vf", speed_variation=0.1, speed_profile=(1.0, 0.8)), "two profiles"),
+])
+def test_speed_profile_bad_input(kw, match):
+    with pytest.raises(ParameterError, match=match):
+        GridSupply(**kw)
 
 
-def test_speed_profile_round_trips_through_a_parameter_file(seed_params, tmp_path):
-    from rodpump.config import params_to_toml, resolve_params
+def test_speed_profile_round_trips_through_a_parameter_file(supply_through_file):
     from rodpump.energy.speed import profile_shape
 
     g = profile_shape("bottom", 0.3, -1, up_fraction=0.52)
-    q = replace(seed_params, supply=replace(seed_params.supply, kind="vf", speed_profile=g))
-    f = tmp_path / "w.toml"
-    f.write_text(params_to_toml(q))
-    back = resolve_params(None, str(f), [])
+    back = supply_through_file(kind="vf", speed_profile=g)
     assert back.supply.speed_profile == pytest.approx(g, rel=1e-12)
     assert back.supply.kind == "vf"
 

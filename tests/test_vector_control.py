@@ -159,31 +159,27 @@ def test_flux_schedule_interpolation():
         assert df == pytest.approx((tab[k + 1] - tab[k]) / (np.pi / 2))
 
 
-def test_flux_schedule_bad_input():
-    with pytest.raises(ParameterError, match="supply.flux_schedule needs supply.kind"):
-        GridSupply(flux_schedule=(1.0, 0.5))
-    with pytest.raises(ParameterError, match=r"supply.flux_schedule\[1\]"):
-        GridSupply(kind="vector", flux_schedule=(1.0, 0.01))
-    with pytest.raises(ParameterError, match="supply.flux_schedule has 1 values"):
-        GridSupply(kind="vector", flux_schedule=(1.0,))
-    with pytest.raises(ParameterError, match="supply.flux_schedule"):
-        GridSupply(kind="vector", flux_schedule="1,2")
-    with pytest.raises(ParameterError, match="supply.flux_filter_s"):
-        GridSupply(kind="vector", flux_filter_s=-1.0)
+@pytest.mark.parametrize("kw, match", [
+    (dict(flux_schedule=(1.0, 0.5)), "supply.flux_schedule needs supply.kind"),
+    (dict(kind="vector", flux_schedule=(1.0, 0.01)), r"supply.flux_schedule\[1\]"),
+    (dict(kind="vector", flux_schedule=(1.0,)), "supply.flux_schedule has 1 values"),
+    (dict(kind="vector", flux_schedule="1,2"), "supply.flux_schedule"),
+    (dict(kind="vector", flux_filter_s=-1.0), "supply.flux_filter_s"),
+])
+def test_flux_schedule_bad_input(kw, match):
+    with pytest.raises(ParameterError, match=match):
+        GridSupply(**kw)
+
+
+def test_flux_filter_faster_than_the_step_is_refused():
     # faster than the step resolves (hypothesis once found 2.2e-311 s overflowing 1/T_phi)
     for tiny in (2.225073858507e-311, 1e-6, 4.9e-3):
         with pytest.raises(ParameterError, match=r"supply.flux_filter_s = .* 0 \(no filter\)"):
             GridSupply(kind="vector", flux_filter_s=tiny)
 
 
-def test_flux_schedule_round_trips_through_a_parameter_file(seed_params, tmp_path):
-    from rodpump.config import params_to_toml, resolve_params
-
-    q = replace(seed_params, supply=replace(seed_params.supply, kind="vector",
-                                            flux_schedule=(1.0, 0.6, 0.7), flux_filter_s=0.2))
-    f = tmp_path / "w.toml"
-    f.write_text(params_to_toml(q))
-    back = resolve_params(None, str(f), [])
+def test_flux_schedule_round_trips_through_a_parameter_file(supply_through_file):
+    back = supply_through_file(kind="vector", flux_schedule=(1.0, 0.6, 0.7), flux_filter_s=0.2)
     assert back.supply.flux_schedule == (1.0, 0.6, 0.7)
     assert back.supply.flux_filter_s == 0.2
 
