@@ -95,6 +95,31 @@ def test_energy_tables_and_figures_in_field_units():
     plt.close(fig)
 
 
+def test_advise_options_table_in_field_units(tmp_path):
+    """advise's options.csv: bbl/d, kWh/bbl and in-lb columns are the SI run's m3/d, kWh/m3
+    and N m over the units' definitions (1 bbl = 0.158987294928 m3), and the console's
+    headline matches the table's first row."""
+    a = _cli("advise", "--levers", "spm", "--quiet", "--out", str(tmp_path / "si"))
+    b = _cli("advise", "--levers", "spm", "--quiet", "--out", str(tmp_path / "fu"),
+             "--units", "field")
+    assert a.returncode == 0 and b.returncode == 0, a.stderr + b.stderr
+    rows = {}
+    for u in ("si", "fu"):
+        r = list(csv.reader(open(tmp_path / u / "options.csv")))
+        rows[u] = [dict(zip(r[0], x, strict=True)) for x in r[1:]]
+    assert len(rows["si"]) == len(rows["fu"]) > 1
+    bbl = 0.158987294928
+    for s, f in zip(rows["si"], rows["fu"], strict=True):
+        assert float(f["bbl_per_day"]) * bbl == pytest.approx(float(s["m3_per_day"]), rel=1e-5)
+        assert float(f["kwh_per_bbl"]) / bbl == pytest.approx(float(s["kwh_per_m3"]), rel=1e-5)
+        assert float(f["peak_gearbox_torque_in_lb"]) * IN_LB == pytest.approx(
+            float(s["peak_gearbox_torque_Nm"]), rel=1e-5)
+        assert f["spm"] == s["spm"] and f["name"] == s["name"]
+    today = rows["fu"][0]
+    assert f"{float(today['kwh_per_bbl']):.3f} kWh/bbl" in b.stdout, b.stdout
+    assert f"{float(today['bbl_per_day']):.1f} bbl/d" in b.stdout, b.stdout
+
+
 @pytest.mark.parametrize("cmd", ["optimize-flux", "flux-map", "counterbalance",
                                  "speed-profile", "advise"])
 def test_every_energy_command_takes_units(cmd):

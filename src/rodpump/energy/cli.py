@@ -769,10 +769,10 @@ def _cmd_advise(args) -> int:
     rows = [a.today] + list(a.options)
     import csv
 
-    # field units: bbl/d, kWh/bbl, in-lb (the SI columns' values divided by these factors)
+    # field units: bbl/d, kWh/bbl, in-lb (the SI columns' values times these factors)
     fcols = {"m3_per_day": ("bbl_per_day", to_field(1.0, "bbl")),
              "kwh_per_m3": ("kwh_per_bbl", 1.0 / to_field(1.0, "bbl")),
-             "peak_gearbox_torque_Nm": ("peak_gearbox_torque_in_lb", 1.0 / to_field(1.0, "in-lb"))}
+             "peak_gearbox_torque_Nm": ("peak_gearbox_torque_in_lb", to_field(1.0, "in-lb"))}
     fld = args.units == "field"
     with atomic_open(out / "options.csv") as fh:
         w = csv.writer(fh)
@@ -784,7 +784,7 @@ def _cmd_advise(args) -> int:
                     return ""
                 if not isinstance(v, float):
                     return v
-                return f"{v / fcols[k][1]:.6g}" if fld and k in fcols else f"{v:.6g}"
+                return f"{v * fcols[k][1]:.6g}" if fld and k in fcols else f"{v:.6g}"
 
             w.writerow([cell(k) for k in keys])
     files = ["summary.json", "options.csv"]
