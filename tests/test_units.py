@@ -141,3 +141,22 @@ def test_message_quantities_convert_back_by_the_definitions():
         assert got == pytest.approx(si, rel=6e-4, abs=0.51 * f)
 
     check()
+
+
+def test_table_in_converts_only_the_named_columns_in_field_units():
+    """table_in: a named column times its factor (1 lb = 4.4482216152605 N, 1 bbl =
+    0.158987294928 m3 by definition), renamed; None empty; other values as text; si as is."""
+    from rodpump.units import table_in
+
+    keys = ("when", "pprl_N", "production_m3d", "fillage", "note")
+    rows = [{"when": 3, "pprl_N": 44482.216152605, "production_m3d": 0.158987294928 * 250,
+             "fillage": 0.5, "note": None}]
+    fields = {"pprl_N": ("pprl_lb", to_field(1.0, "lb")),
+              "production_m3d": ("production_bbl_d", to_field(1.0, "bbl"))}
+    head, cells = table_in(keys, rows, "field", fields, ".6g")
+    assert head == ["when", "pprl_lb", "production_bbl_d", "fillage", "note"]
+    assert cells == [["3", "10000", "250", "0.5", ""]]
+    head, cells = table_in(keys, rows, "si", fields)
+    assert head == list(keys) and cells == [["3", "4.448e+04", "39.75", "0.5", ""]]
+    with pytest.raises(ParameterError, match="--units = 'metric'"):
+        table_in(keys, rows, "metric", fields)

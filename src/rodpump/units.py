@@ -318,6 +318,29 @@ def columns_in(data: dict, system: str = "si", kinds: dict | None = None) -> dic
     return out
 
 
+def table_in(keys, rows, system: str = "si", fields: dict | None = None,
+             fmt: str = ".4g") -> tuple[list[str], list[list[str]]]:
+    """The header and the rows, as text, of a table of SI values in ``system``.
+
+    ``keys``: the columns; ``rows``: mappings column -> value; ``fields``: for ``"field"``,
+    SI column -> (field column name, factor), the field value being the SI value times the
+    factor (from :func:`to_field`, e.g. ``to_field(1.0, "bbl")`` for m3/d -> bbl/d); other
+    columns and ``"si"`` unchanged.  A cell is ``""`` for None, the text of a value that is
+    not a float, else the float in ``fmt``.
+    """
+    conv = (fields or {}) if check_units(system) == "field" else {}
+
+    def cell(k, v):
+        if v is None:
+            return ""
+        if not isinstance(v, float):
+            return str(v)
+        return f"{v * conv[k][1]:{fmt}}" if k in conv else f"{v:{fmt}}"
+
+    return ([conv[k][0] if k in conv else k for k in keys],
+            [[cell(k, r[k]) for k in keys] for r in rows])
+
+
 #: SI unit of a number in a message -> the kind of quantity it is shown as
 _TEXT_KINDS = {"N": "load", "kN": "load", "Nm": "torque", "kNm": "torque", "m": "depth",
                "Pa": "pressure", "kPa": "pressure", "MPa": "pressure"}

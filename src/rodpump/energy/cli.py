@@ -735,7 +735,7 @@ def _cmd_advise(args) -> int:
     from rodpump.energy.advise import advise
     from rodpump.errors import check_range
     from rodpump.io import atomic_open, atomic_write_text, write_json
-    from rodpump.units import parse_quantity, to_field
+    from rodpump.units import parse_quantity, table_in, to_field
 
     p = _params(args)
     if args.state:
@@ -773,20 +773,10 @@ def _cmd_advise(args) -> int:
     fcols = {"m3_per_day": ("bbl_per_day", to_field(1.0, "bbl")),
              "kwh_per_m3": ("kwh_per_bbl", 1.0 / to_field(1.0, "bbl")),
              "peak_gearbox_torque_Nm": ("peak_gearbox_torque_in_lb", to_field(1.0, "in-lb"))}
-    fld = args.units == "field"
+    head, cells = table_in(keys, [{k: getattr(o, k) for k in keys} for o in rows],
+                           args.units, fcols, ".6g")
     with atomic_open(out / "options.csv") as fh:
-        w = csv.writer(fh)
-        w.writerow([fcols[k][0] if fld and k in fcols else k for k in keys])
-        for o in rows:
-            def cell(k, o=o):
-                v = getattr(o, k)
-                if v is None:
-                    return ""
-                if not isinstance(v, float):
-                    return v
-                return f"{v * fcols[k][1]:.6g}" if fld and k in fcols else f"{v:.6g}"
-
-            w.writerow([cell(k) for k in keys])
+        csv.writer(fh).writerows([head, *cells])
     files = ["summary.json", "options.csv"]
     rec, t = a.recommended, a.today
     if rec is not t:

@@ -126,24 +126,15 @@ def _cmd_trend(args) -> int:
                              f"{args.db}")
     keys = ("measured_at", "state", "confidence", "pprl_N", "mprl_N", "fillage",
             "peak_torque_Nm", "production_m3d")
-    from rodpump.units import to_field
+    from rodpump.units import table_in, to_field
 
     # field units: lb, in-lb, bbl/d (the SI values over the units' definitions)
     field = {"pprl_N": ("pprl_lb", to_field(1.0, "lb")), "mprl_N": ("mprl_lb", to_field(1.0, "lb")),
              "peak_torque_Nm": ("peak_torque_in_lb", to_field(1.0, "in-lb")),
              "production_m3d": ("production_bbl_d", to_field(1.0, "bbl"))}
-    fu = args.units == "field"
-    print(",".join(field[k][0] if fu and k in field else k for k in keys))
-    for r in rows:
-        def cell(k, r=r):
-            v = r[k]
-            if v is None:
-                return ""
-            if not isinstance(v, float):
-                return str(v)
-            return f"{v * field[k][1]:.4g}" if fu and k in field else f"{v:.4g}"
-
-        print(",".join(cell(k) for k in keys))
+    head, cells = table_in(keys, rows, args.units, field, ".4g")
+    for line in [head, *cells]:
+        print(",".join(line))
     return 0
 
 
