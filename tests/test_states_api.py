@@ -214,3 +214,26 @@ def test_balance_counterweight_is_the_minimax_of_the_direct_torque():
 
     assert direct(m) == pytest.approx(pk, rel=1e-9)
     assert direct(m + 20.0) >= pk and direct(m - 20.0) >= pk
+
+
+def test_population_draws_the_visible_part_of_each_allowed_range():
+    """``State.drawn`` lies inside the allowed range, and the dataset plan draws every
+    sample's severity inside its state's drawn range (the allowed range when none)."""
+    from rodpump.dataset import DatasetConfig, plan_sample
+
+    for s in list_states():
+        lo, hi = s.drawn_range
+        assert s.severity_min <= lo <= hi <= s.severity_max, s.name
+        d = s.to_dict()
+        assert (d["drawn_min"], d["drawn_max"]) == (lo, hi)
+    by = {s.name: s for s in list_states()}
+    names = ("rod_parting", "hitting_bottom", "travelling_valve_leak", "tubing_leak")
+    cfg = DatasetConfig(seed=3, states=names, per_well=1)
+    seen = set()
+    for i in range(40):
+        pl = plan_sample(cfg, i)
+        lo, hi = by[pl.state].drawn_range
+        assert lo <= pl.severities[0] <= hi, (pl.state, pl.severities)
+        seen.add(pl.state)
+    assert seen == set(names)
+    assert by["rod_parting"].drawn_range[0] > by["rod_parting"].severity_min

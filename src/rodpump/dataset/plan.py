@@ -152,7 +152,7 @@ def plan_sample(cfg: DatasetConfig, index: int) -> SamplePlan:
         nm, _, fixed = part.partition(":")
         nm = nm.strip()
         st = by_name[nm]
-        lo, hi = float(st.severity_min), float(st.severity_max)
+        lo, hi = (float(v) for v in st.drawn_range)
         u = float(rng.uniform())  # always drawn: the stream does not depend on `fixed`
         sev = float(fixed) if fixed else lo + (hi - lo) * u
         names.append(nm)

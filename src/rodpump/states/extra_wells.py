@@ -157,7 +157,7 @@ def _row(sample_id, well_id, st, s, spec, pp, res, curves, meas, **extra):
 def _severities():
     from rodpump.states import list_states
 
-    return {s.name: (s.severity_min, s.severity_max) for s in list_states()}
+    return {s.name: s.drawn_range for s in list_states()}
 
 
 def fast_samples(n_wells, seed, nn0=NN0_FAST, start=0, progress=True, damping=None,

@@ -40,6 +40,11 @@ class State:
     severity_unit : str  What the severity number means.
     labels : tuple of str  Multi-label record of the state (``()`` for normal).
     physics : str  Longer documentation: which parameters change and how.
+    drawn : tuple of float or None  ``(lo, hi)``: the severities the well population draws
+        (``rodpump dataset generate``), inside the allowed range; ``None``: the allowed
+        range.  It starts where the state shows on the card to the analyst who labels field
+        cards, so a training sample's label is one an analyst would give it
+        (:attr:`drawn_range`).
     """
 
     name: str
@@ -51,10 +56,18 @@ class State:
     labels: tuple
     physics: str
     apply: Callable = dataclasses.field(repr=False, compare=False, default=None)
+    drawn: tuple = None
+
+    @property
+    def drawn_range(self) -> tuple:
+        """``(lo, hi)`` severities the population draws (see ``drawn``)."""
+        return tuple(self.drawn) if self.drawn is not None else (self.severity_min,
+                                                                 self.severity_max)
 
     def to_dict(self) -> dict:
         return {"name": self.name, "description": self.description,
                 "severity_min": self.severity_min, "severity_max": self.severity_max,
+                "drawn_min": self.drawn_range[0], "drawn_max": self.drawn_range[1],
                 "severity_default": self.severity_default, "severity_unit": self.severity_unit,
                 "labels": list(self.labels), "physics": self.physics}
 
@@ -240,6 +253,11 @@ def _unanchored(p, s, f):
 #: shallowest break drawn, as a share of the string length: fatigue, the cause of most rod
 #: breaks, is worst where the minimum stress is lowest (Goodman), i.e. low in the string
 ROD_PARTING_MIN_DEPTH = 0.3
+#: shallowest break the population draws [-]: the real parted cards of the development set
+#: (docs/validation.md) have the minimum load of the field's normal cards (median 21.7 kN
+#: against 21.4 kN), i.e. the string hangs nearly whole, as for breaks in the bottom taper
+#: (fatigue, buckling, wear) and pump-end disconnects (pull rod, plunger)
+ROD_PARTING_DRAWN_MIN = 0.7
 
 
 def _rod_parting(p, s, f):
@@ -309,6 +327,17 @@ def _under_cb(p, s, f):
     return _rep(p, "masses", counterweight_mass_kg=p.masses.counterweight_mass_kg * (1 - s))
 
 
+#: Severities the population draws (``State.drawn``): from where each state shows on the
+#: card, so that a training sample carries the label an analyst reading the card would
+#: give it (below, the card lies within the spread of normal cards, whose unloading takes
+#: 8-17 % of the stroke on the real cards of docs/validation.md).  A valve leaking s x the
+#: peak displacement rate lets the load go where the plunger is slower than the leak: at
+#: s = 0.15 in the last 4 % of seed-default's plunger stroke (0.5: the last 11 %; the
+#: nominal sinusoid's sin(theta) < s gives 0.6 % and 7 %).  Free gas of s of the intake
+#: volume opens the travelling valve s (1 - (P_in/P_d)^(1/n)) < s into the downstroke, a
+#: fillage 1 - s knocks s into it: under 15 %, inside a full pump's unloading.  A plunger
+#: tagging a stop by less than 3 cm (bottom) or 5 cm (top) is within 2 % of a 2.5 m stroke.
+#: Rod partings are drawn in the lower 30 % of the string (:data:`ROD_PARTING_DRAWN_MIN`).
 _STATES = (
     State("normal", "pump full, valves tight, string intact: near-rectangular card", 0.0, 0.0,
           0.0, "-", (), "No parameter changes.", _normal),
@@ -318,7 +347,8 @@ _STATES = (
           0.05, 0.8, 0.4, "free-gas volume fraction at intake conditions", ("gas_interference",),
           "pump.free_gas_fraction = severity (polytropic gas in the chamber, "
           "Eqs. (1.23)-(1.24)); casing pressure at least P_d/10 (gas vented up the casing "
-          "against a back-pressure), so the compression ratio is small.", _gas_interference),
+          "against a back-pressure), so the compression ratio is small.", _gas_interference,
+          drawn=(0.15, 0.8)),
     State("gas_lock",
           "so much gas and dead volume that the compression never reaches the discharge "
           "pressure: the travelling valve stays shut and the pump delivers nothing",
@@ -333,32 +363,34 @@ _STATES = (
           "Reservoir PI (or Vogel q_max) set so that the inflow at zero submergence is "
           "(1 - severity) of the mean displacement; casing pressure at most P_d/60; the level "
           "falls to the intake and the pump draws annulus gas at casing pressure.",
-          _fluid_pound),
+          _fluid_pound, drawn=(0.15, 0.7)),
     State("travelling_valve_leak",
           "worn or cut travelling valve leaks liquid back into the chamber on the upstroke: "
           "late load pick-up, upstroke load falling away, thin card",
           0.05, 1.0, 0.4, "leak at the full differential / peak plunger displacement rate",
           ("travelling_valve_leak",),
           "pump.tv_leak_area_m2: a damaged-seat orifice (Q = C_d A sqrt(2 dP/rho)) that leaks "
-          "severity x the peak displacement rate at P_d - P_c.", _tv_leak),
+          "severity x the peak displacement rate at P_d - P_c.", _tv_leak,
+          drawn=(0.15, 1.0)),
     State("standing_valve_leak",
           "leaking standing valve lets the chamber bleed to the intake on the downstroke: "
           "late unloading, early load pick-up, lower line rises",
           0.05, 1.0, 0.4, "leak at the full differential / peak plunger displacement rate",
           ("standing_valve_leak",),
           "pump.sv_leak_area_m2: a damaged-seat orifice that leaks severity x the peak "
-          "displacement rate at P_d - P_c.", _sv_leak),
+          "displacement rate at P_d - P_c.", _sv_leak, drawn=(0.15, 1.0)),
     State("double_valve_leak", "both valves leak: a thin, rounded card with little production",
           0.05, 1.0, 0.3, "leak of each valve / peak plunger displacement rate",
           ("travelling_valve_leak", "standing_valve_leak"),
-          "Both valve leaks as in the single-valve states.", _double_leak),
+          "Both valve leaks as in the single-valve states.", _double_leak,
+          drawn=(0.15, 1.0)),
     State("hitting_top",
           "plunger spaced too high: it strikes the top of the barrel at the top of the "
           "upstroke, a load spike and shock on the surface card",
           0.0, 0.3, 0.1, "interference at the top [m]", ("hitting_top",),
           "pump.top_spacing_m = -severity: the top stop severity metres below the plunger's "
           "static top position; impact stiffness pump.contact_stiffness_Nm and damping "
-          "pump.contact_damping_Nsm.", _hitting_top),
+          "pump.contact_damping_Nsm.", _hitting_top, drawn=(0.05, 0.3)),
     State("hitting_bottom",
           "plunger spaced too low: it strikes the standing valve cage at the bottom of the "
           "downstroke, a load dip and shock that travels up the rods",
@@ -368,20 +400,23 @@ _STATES = (
           "polished-rod travel than that puts the lower rods in a compression of several kN, "
           "far above the buckling load of a rod between couplings (pi^2 E I / l^2, about "
           "0.2 kN for 3/4 in rods 25 ft long), and the string fails within days; the hitting "
-          "wells surveyed tag the cage with the plunger still moving).", _hitting_bottom),
+          "wells surveyed tag the cage with the plunger still moving).", _hitting_bottom,
+          drawn=(0.03, 0.1)),
     State("rod_parting",
           "the string parted: the card is a thin, flat band at the weight of the rods above "
           "the break, stepped by rod-tubing friction",
           ROD_PARTING_MIN_DEPTH, 0.95, 0.6, "break depth / string length", ("rod_parting",),
           "rods.break_depth_m = severity x length; the string left hanging keeps the intact "
           "string's rod-tubing friction per metre (severity x rods.coulomb_friction_N), "
-          "structural damping at least 2 ms (the loose end knocks on the tubing).  Breaks are "
-          "drawn in the lower 70 % of the string: most rod breaks are fatigue failures, and "
+          "structural damping at least 2 ms (the loose end knocks on the tubing).  The "
+          "population draws breaks in the lower 30 % of the string (severity 0.7-0.95; the "
+          "real parted cards hang nearly the whole string): most rod breaks are fatigue "
+          "failures, and "
           "the Goodman allowable stress range (API RP 11BR) grows with the minimum stress, "
           "which is highest at the top (the weight of the rods below); in an equal-top-stress "
           "taper design the lower tapers have the smallest allowable range at the same peak "
           "stress, and the lowest rods also buckle and wear on the tubing on the downstroke.",
-          _rod_parting),
+          _rod_parting, drawn=(ROD_PARTING_DRAWN_MIN, 0.95)),
     State("tubing_leak",
           "a hole in the tubing returns part of the lift to the annulus: normal-looking card "
           "with less production and a lower fluid load",
