@@ -330,16 +330,30 @@ def test_sample_well_liquid_rate_gives_a_finite_well_or_is_refused(q, seed, inde
     assert p.pump.plunger_diameter_m > 0 and p.wellbore.pump_depth_m > 0
 
 
-@pytest.mark.xfail(strict=True, raises=TypeError,
-                   reason="sample_well compares liquid_rate_m3d with its range before checking "
-                          "that it is a number: TypeError instead of ParameterError")
-@pytest.mark.parametrize("q", ["50", "50 m3/d", [50.0], 1j])
-def test_sample_well_liquid_rate_of_a_wrong_kind_is_refused_in_one_line(q):
-    from rodpump.states.population import sample_well
+def _assert_refused_as_not_a_real_number(q):
+    from rodpump.states.population import PRODUCTION_RANGE_M3D, sample_well
 
+    lo, hi = PRODUCTION_RANGE_M3D
     with pytest.raises(ParameterError) as e:
         sample_well(9, 3, liquid_rate_m3d=q)
-    assert _one_line(e.value).startswith("liquid_rate_m3d = ")
+    msg = _one_line(e.value)
+    assert msg == (f"liquid_rate_m3d = {q!r} is not a real number in the allowed range "
+                   f"[{lo:g}, {hi:g}] m^3/d"), msg
+
+
+@pytest.mark.parametrize("q", ["50", "50 m3/d", b"50", [50.0], (50.0,), {"q": 50.0}, 1j,
+                               50 + 0j, True, False, np.True_])
+def test_sample_well_liquid_rate_of_a_wrong_kind_is_refused_in_one_line(q):
+    """A string, list, complex number or bool is refused as not a real number (not a
+    TypeError from comparing it with the range), in one line with the allowed range."""
+    _assert_refused_as_not_a_real_number(q)
+
+
+@FUZZ
+@given(q=st.one_of(st.text(max_size=8), st.lists(st.floats(1.0, 400.0), max_size=3),
+                   st.complex_numbers(max_magnitude=400.0), st.booleans()))
+def test_sample_well_liquid_rate_of_any_wrong_kind_is_refused_in_one_line(q):
+    _assert_refused_as_not_a_real_number(q)
 
 
 def _cli_run(argv):

@@ -70,7 +70,7 @@ import math
 
 import numpy as np
 
-from rodpump.errors import ParameterError
+from rodpump.errors import ParameterError, as_number
 from rodpump.simulator.motor import MotorParams, rated_point, seed_motor_params
 from rodpump.simulator.pump import PumpParams
 from rodpump.simulator.pumping_unit import UnitGeometry, UnitMasses, unit_state
@@ -664,11 +664,16 @@ def sample_well(seed: int, index: int, *, n_elements: int | None = None,
     for nm, v in (("seed", seed), ("index", index)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
             raise ParameterError(f"{nm} = {v!r} must be a non-negative integer")
-    if liquid_rate_m3d is not None and not (PRODUCTION_RANGE_M3D[0] <= liquid_rate_m3d
-                                            <= PRODUCTION_RANGE_M3D[1]):
-        raise ParameterError(f"liquid_rate_m3d = {liquid_rate_m3d!r} is outside the allowed "
-                             f"range [{PRODUCTION_RANGE_M3D[0]:g}, {PRODUCTION_RANGE_M3D[1]:g}] "
-                             "m^3/d")
+    if liquid_rate_m3d is not None:
+        lo, hi = PRODUCTION_RANGE_M3D
+        rng_s = f"the allowed range [{lo:g}, {hi:g}] m^3/d"
+        try:  # a real number first (a string, list, complex or bool cannot be compared)
+            q = as_number("liquid_rate_m3d", liquid_rate_m3d)
+        except ParameterError:
+            raise ParameterError(f"liquid_rate_m3d = {liquid_rate_m3d!r} is not a real number "
+                                 f"in {rng_s}") from None
+        if not lo <= q <= hi:
+            raise ParameterError(f"liquid_rate_m3d = {liquid_rate_m3d!r} is outside {rng_s}")
     rng = np.random.default_rng([int(seed), int(index), 6])
     # the rod material is drawn from its own stream: a well drawn with steel rods is the
     # same well it was before fibreglass strings were added to the population
