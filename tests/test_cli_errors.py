@@ -115,6 +115,13 @@ def test_fleet_store_option_before_or_after_the_command(tmp_path, monkeypatch):
     assert rc == 0 and not (tmp_path / "other.sqlite").exists(), err
 
 
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf"])
+def test_a_non_finite_set_point_names_the_allowed_range(value, tmp_path, monkeypatch):
+    rc, _, err = _run(["fleet", "alarms", f"--fillage-set-point={value}"], monkeypatch, tmp_path)
+    assert rc == 2 and err == [f"rodpump: error: --fillage-set-point = {value} is not a finite "
+                               "number in the allowed range [0, 1]"], err
+
+
 @pytest.mark.parametrize("cmd", [["alarms"], ["trend", "W-1"], ["analyze"],
                                  ["report", "--out", "r.html"]])
 def test_fleet_reading_commands_refuse_a_store_that_is_not_there(cmd, tmp_path, monkeypatch):

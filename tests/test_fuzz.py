@@ -356,6 +356,36 @@ def test_sample_well_liquid_rate_of_any_wrong_kind_is_refused_in_one_line(q):
     _assert_refused_as_not_a_real_number(q)
 
 
+@FUZZ
+@given(v=st.sampled_from([math.nan, math.inf, -math.inf, np.float64("nan"), np.float32("inf")]),
+       lo=st.one_of(st.none(), st.floats(-1e6, 0.0)), span=st.floats(0.0, 1e6),
+       hi_none=st.booleans(), lo_open=st.booleans(), hi_open=st.booleans(),
+       unit=st.sampled_from(["", "m", "m^3/d"]))
+def test_check_range_names_the_allowed_range_for_nan_and_inf(v, lo, span, hi_none, lo_open,
+                                                             hi_open, unit):
+    """NaN and +-inf are refused in one line naming the parameter, the value and the same
+    range text as a finite value outside it."""
+    from rodpump.errors import check_range
+
+    hi = None if hi_none else (0.0 if lo is None else lo) + span
+    kw = dict(unit=unit, lo_open=lo_open, hi_open=hi_open)
+    with pytest.raises(ParameterError) as e:
+        check_range("x.y", v, lo, hi, **kw)
+    msg = _one_line(e.value)
+    u = f" {unit}" if unit else ""
+    head = f"x.y = {float(v)}{u} is not a finite number in the allowed range "
+    assert msg.startswith(head), msg
+    rng = msg[len(head):]
+    far = -2e6 if lo is not None else 2e6  # outside whichever bound is there
+    if lo is None and hi is None:
+        return
+    if lo is None:
+        far = hi + 1.0
+    with pytest.raises(ParameterError) as e2:
+        check_range("x.y", far, lo, hi, **kw)
+    assert _one_line(e2.value).endswith(f"is outside the allowed range {rng}"), (msg, e2.value)
+
+
 def _cli_run(argv):
     import contextlib
     import io

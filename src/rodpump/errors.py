@@ -83,11 +83,12 @@ def check_range(name: str, value, lo=None, hi=None, *, unit: str = "",
     """
     u = f" {unit}" if unit else ""
     v = as_number(name, value, unit)
-    if not math.isfinite(v):
-        raise ParameterError(f"{name} = {v}{u} must be a finite number")
     lo_s = "-inf" if lo is None else f"{lo:g}"
     hi_s = "inf" if hi is None else f"{hi:g}"
     rng = f"{'(' if lo_open or lo is None else '['}{lo_s}, {hi_s}{')' if hi_open or hi is None else ']'}"
+    if not math.isfinite(v):
+        raise ParameterError(f"{name} = {v}{u} is not a finite number in the allowed range "
+                             f"{rng}{u}")
     bad = False
     if lo is not None and (v < lo or (lo_open and v == lo)):
         bad = True
