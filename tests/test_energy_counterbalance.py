@@ -17,6 +17,7 @@ from rodpump.energy.counterbalance import (
     radius_for_max_moment,
     structural_unbalance,
 )
+from rodpump.errors import ParameterError
 
 G = 9.80665
 
@@ -254,6 +255,31 @@ def test_speed_profile_command_takes_a_shape_a_direction_and_rebalances(tmp_path
     R_g = balance_figures(simulate(q)).gibbs_max_moment_Nm / (9.80665 * p.masses.counterweight_mass_kg)
     assert R == pytest.approx(R_g, rel=1e-9)
     assert "faster at the bottom" in s["model"]
+
+
+@pytest.mark.parametrize("kw, msg", [
+    (dict(direction=True), "direction = True is not one of the allowed values +1, -1 (an integer)"),
+    (dict(direction=1.0), "direction = 1.0 is not one of the allowed values +1, -1 (an integer)"),
+    (dict(direction=0), "direction = 0 is not one of the allowed values +1, -1 (an integer)"),
+    (dict(variations=(0,)), "variations[0] = 0 is outside the allowed range (0, 0.5]"),
+    (dict(variations=(0.2, 0.0)), "variations[1] = 0 is outside the allowed range (0, 0.5]"),
+    (dict(variations=(0.6,)), "variations[0] = 0.6 is outside the allowed range (0, 0.5]"),
+    (dict(variations=()), "variations = () names no speed variation; give at least one in the "
+                          "allowed range (0, 0.5]"),
+    (dict(variations=0.2), "variations = 0.2 is not a list of speed variations in the allowed "
+                           "range (0, 0.5]"),
+])
+def test_speed_profile_study_refuses_what_the_command_line_refuses(kw, msg, monkeypatch):
+    """The library's rule is ``--direction``'s (the integer +1 or -1; argparse's int refuses
+    a bool or 1.0) and ``--variations``' (each in (0, 0.5]; k = 0 is the constant-speed row
+    the study always has): refused before any simulation."""
+    import rodpump.simulator.simulation as simulation
+    from rodpump.energy.speed import speed_profile_study
+
+    monkeypatch.setattr(simulation, "simulate", lambda *a, **k: pytest.fail("simulated"))
+    with pytest.raises(ParameterError) as e:
+        speed_profile_study(load_preset("seed-default"), **kw)
+    assert str(e.value) == msg
 
 
 @pytest.mark.slow

@@ -23,6 +23,7 @@ from hypothesis import strategies as st
 from rodpump.config import (
     SECTIONS,
     apply_overrides,
+    load_preset,
     params_from_dict,
     params_to_dict,
     preset_dict,
@@ -464,6 +465,45 @@ def test_speed_profile_shape_direction_rebalance_reach_the_study_or_exit_2(tmp_p
         return
     assert rc == 2 and not seen, (argv, rc, err)
     assert any(f"{opt}" in lines[0] for opt in bad), (argv, lines)
+
+
+@FUZZ
+@given(direction=st.one_of(st.sampled_from([1, -1, np.int64(1), np.int32(-1)]), st.one_of(
+           st.sampled_from([True, False, np.True_, 1.0, -1.0, None, 1j, "1"]),
+           st.integers(-3, 3), st.floats(-2.0, 2.0))),
+       ks=st.one_of(st.lists(st.floats(0.0, 0.5, exclude_min=True), min_size=1, max_size=3),
+                    st.lists(st.one_of(st.floats(-0.2, 0.7), st.sampled_from(
+                        [0, 0.0, -0.0, 0.5, math.nan, math.inf, "0.2", True, None])),
+                        max_size=3)))
+def test_speed_profile_study_refuses_what_the_command_line_refuses(direction, ks):
+    """``speed_profile_study(direction=..., variations=...)``: the rule of ``--direction``
+    (the integer +1 or -1) and ``--variations`` (at least one, each in (0, 0.5]); a refused
+    value in one line naming it and the allowed values, before any simulation."""
+    import rodpump.simulator.simulation as simulation
+    from rodpump.energy.speed import speed_profile_study
+
+    d_ok = (isinstance(direction, (int, np.integer)) and not isinstance(direction, bool)
+            and direction in (1, -1))
+    k_ok = bool(ks) and all(isinstance(k, float) and 0.0 < k <= 0.5 for k in ks)
+
+    def spy(*a, **kw):
+        raise SimulationError("spy: the study was reached")
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(simulation, "simulate", spy)
+        with pytest.raises((ParameterError, SimulationError)) as e:
+            speed_profile_study(load_preset("seed-default"), ks, direction=direction)
+    msg = _one_line(e.value)
+    event("reached" if d_ok and k_ok else "refused")
+    if d_ok and k_ok:
+        assert isinstance(e.value, SimulationError) and "spy" in msg, msg
+        return
+    assert isinstance(e.value, ParameterError), msg
+    if not d_ok:
+        assert msg == (f"direction = {direction!r} is not one of the allowed values +1, -1 "
+                       "(an integer)"), msg
+    else:
+        assert msg.startswith("variations") and "(0, 0.5]" in msg, msg
 
 
 @pytest.fixture(scope="module")

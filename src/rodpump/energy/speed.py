@@ -27,6 +27,16 @@ SHAPES = {
 }
 
 
+def _direction(direction) -> int:
+    """``direction`` as the integer +1 or -1 (as ``--direction`` reads it), or a
+    :class:`ParameterError`: a bool, a float or any other value is refused."""
+    if isinstance(direction, (bool, np.bool_)) or not isinstance(direction, (int, np.integer)) \
+            or direction not in (1, -1):
+        raise ParameterError(f"direction = {direction!r} is not one of the allowed values "
+                             "+1, -1 (an integer)")
+    return int(direction)
+
+
 def profile_shape(shape: str, k: float, direction: int = 1, *, up_fraction: float = 0.5,
                   n: int = 72) -> tuple:
     """Relative V/f frequency ``g`` over one crank revolution from the bottom of the stroke
@@ -50,14 +60,13 @@ def profile_shape(shape: str, k: float, direction: int = 1, *, up_fraction: floa
     ----------
     shape : one of :data:`SHAPES`
     k : float  relative variation, in [0, 0.5] [-]
-    direction : +1 or -1
+    direction : the integer +1 or -1
     up_fraction : float  share of the crank revolution taken by the upstroke, in (0.3, 0.7)
     n : int  number of values, in [8, 100000]
     """
     if shape not in SHAPES:
         raise ParameterError(f"shape = {shape!r} must be one of {', '.join(SHAPES)}")
-    if direction not in (1, -1):
-        raise ParameterError(f"direction = {direction!r} must be +1 or -1")
+    direction = _direction(direction)
     k = check_range("speed_variation", k, 0.0, 0.5)
     u = check_range("up_fraction", up_fraction, 0.3, 0.7, lo_open=True, hi_open=True)
     n = int(check_range("n", n, 8, 100000))
@@ -184,16 +193,26 @@ def speed_profile_study(p, variations=(0.1, 0.2, 0.3), *, shape: str = "sine",
     ``supply.speed_profile`` over the unit's own up- and downstroke.  ``rebalance``: each
     profile is run again with the counterweight at Gibbs' radius (3.7) of its own run, and
     that run is its row (constant speed stays as given).
+
+    ``variations``: at least one relative variation k, each in (0, 0.5] [-] (k = 0, the
+    constant-speed row, is always run first); ``direction``: the integer +1 or -1.  Other
+    values raise :class:`ParameterError`, as ``energy speed-profile`` refuses them.
     """
     from rodpump.simulator.simulation import simulate
 
     if shape not in SHAPES:
         raise ParameterError(f"shape = {shape!r} must be one of {', '.join(SHAPES)}")
-    if direction not in (1, -1):
-        raise ParameterError(f"direction = {direction!r} must be +1 or -1")
-    ks = [0.0] + [float(check_range("speed_variation", k, 0.0, 0.5)) for k in variations]
+    direction = _direction(direction)
+    if isinstance(variations, (str, bytes)) or not np.iterable(variations):
+        raise ParameterError(f"variations = {variations!r} is not a list of speed variations "
+                             "in the allowed range (0, 0.5]")
+    # k = 0 is the constant-speed row every study has; a variation is in (0, 0.5] as on the
+    # command line (``--variations``)
+    ks = [0.0] + [float(check_range(f"variations[{i}]", k, 0.0, 0.5, lo_open=True))
+                  for i, k in enumerate(variations)]
     if len(ks) < 2:
-        raise ParameterError("variations: give at least one speed variation in (0, 0.5]")
+        raise ParameterError(f"variations = {variations!r} names no speed variation; give at "
+                             "least one in the allowed range (0, 0.5]")
     g = p.geometry.to_nt()
     u = min(max(((g.phi_top - g.phi_bottom) % (2.0 * np.pi)) / (2.0 * np.pi), 0.31), 0.69)
     m_cw = p.masses.counterweight_mass_kg
