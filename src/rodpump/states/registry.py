@@ -405,7 +405,7 @@ _STATES = (
     State("rod_parting",
           "the string parted: the card is a thin, flat band at the weight of the rods above "
           "the break, stepped by rod-tubing friction",
-          ROD_PARTING_MIN_DEPTH, 0.95, 0.6, "break depth / string length", ("rod_parting",),
+          ROD_PARTING_MIN_DEPTH, 0.95, 0.85, "break depth / string length", ("rod_parting",),
           "rods.break_depth_m = severity x length; the string left hanging keeps the intact "
           "string's rod-tubing friction per metre (severity x rods.coulomb_friction_N), "
           "structural damping at least 2 ms (the loose end knocks on the tubing).  The "
