@@ -30,8 +30,8 @@ def _cli(*args):
 @pytest.fixture(scope="module")
 def runs():
     """seed-default normal and with a fluid pound, run to periodic steady state (severity
-    0.3: the built-in power model answers it clearly, fluid pound 0.87 against hitting top
-    0.11; at 0.5 the two are a close call, 0.47 / 0.52)."""
+    0.3: the built-in power model answers it clearly, fluid pound 0.66 against hitting top
+    0.23; at 0.5 the two are a close call, 0.51 / 0.46)."""
     from rodpump.states import apply_states
 
     p = rodpump.load_preset("seed-default")
@@ -172,10 +172,13 @@ def test_the_answer_does_not_depend_on_record_length_phase_or_sampling(runs, n, 
 
 
 def test_the_record_length_property_is_not_vacuous(runs):
-    """The fluid-pound run is answered clearly, so the state check above applies to it."""
+    """The fluid-pound run is answered clearly (its two best states further apart than the
+    0.1 the check above asks, by a margin the 0.5 % noise cannot close), so the state check
+    above applies to it."""
     t1, p1 = _record(runs["fluid_pound"], 1, 0.0, 200)
-    top = sorted(rodpump.diagnose(t_s=t1, power_W=p1).probabilities.values(), reverse=True)
-    assert top[0] - top[1] > 0.5
+    d = rodpump.diagnose(t_s=t1, power_W=p1)
+    top = sorted(d.probabilities.values(), reverse=True)
+    assert d.best_state == "fluid_pound" and top[0] - top[1] > 0.3
 
 
 def test_less_than_one_cycle_is_refused_with_the_spm(runs):
