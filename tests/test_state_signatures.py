@@ -159,14 +159,80 @@ def test_fluid_pound_drops_sharply_where_the_liquid_is(w):
     fill = r.summary.volume_per_cycle_m3 / (A * S_p)
     assert 0.2 < fill < 0.9
     assert u50 == pytest.approx(fill, abs=0.12)
-    # sharp: the plunger hits the liquid (0.15 of the stroke: on a short fast stroke of a
-    # deviated well, pop-7-3, 15 SPM, the rubbing string slows the plunger through the
-    # drop, 0.122)
-    assert u90 - u10 < 0.15
-    # distinct from gas interference on the same well
-    xg, Fg = pump_card(run(w, "gas_interference:0.5"))
+    # the drop is as wide as the compression of the annulus gas from the pressure at the top
+    # of the stroke through 10 % .. 90 % of the way to P_d takes (ideal pump, polytrope):
+    # sharp at the low casing pressure of a pumped-off well; +0.05 of the stroke for the rod
+    # dynamics (on a short fast stroke of a deviated well, pop-7-3, 15 SPM, the rubbing
+    # string slows the plunger through the drop)
+    assert u90 - u10 < ideal_drop_width(r) + 0.05
+    # distinct from gas interference on the same well where its gas is drawn at a submerged
+    # intake pressure (more than twice the casing pressure): a smaller compression ratio,
+    # so its load falls more gradually
+    rg = run(w, "gas_interference:0.5")
+    xg, Fg = pump_card(rg)
     g90, _, g10 = downstroke_drop(xg, Fg, Fg.max(), Fg.min())
-    assert (g90 - g10) > 1.5 * (u90 - u10)
+    if rg.summary.intake_pressure_Pa > 2.0 * r.summary.intake_pressure_Pa:
+        assert (g90 - g10) > (u90 - u10)
+
+
+def _top_of_plunger_stroke(r):
+    c = r.last_cycle
+    x = np.asarray(c["plunger_position_m"])
+    it = int(np.argmax(x))
+    return c, x, it
+
+
+def ideal_drop_width(r):
+    """Closed-form width of the pump card's load drop, share of the plunger stroke [-]:
+    the plunger travel between the chamber pressures at 10 % and 90 % of the way from its
+    value at the top of the stroke to P_d (:func:`compression_travel`, polytropic gas)."""
+    from rodpump.simulator.pump import P_ATM, compression_travel
+
+    c, x, it = _top_of_plunger_stroke(r)
+    p = r.params
+    P_top = float(c["pump_pressure_Pa"][it])
+    P_d = float(c["discharge_pressure_Pa"][it])
+    Vg, n, A = float(c["gas_volume_m3"][it]), p.pump.polytropic_exponent, p.pump.plunger_area_m2
+    lo, hi = (compression_travel(Vg, P_top + P_ATM, P_top + k * (P_d - P_top) + P_ATM, n, A)
+              for k in (0.1, 0.9))
+    return (hi - lo) / float(np.ptp(x))
+
+
+def test_compression_travel_closed_form():
+    from rodpump.simulator.pump import compression_travel
+
+    # Boyle (n = 1): 1 l of gas from 0.2 to 2 MPa shrinks to 0.1 l, 0.9 l swept
+    assert compression_travel(1e-3, 2e5, 2e6, 1.0, 2e-3) == pytest.approx(0.45)
+    # n = 1.2: V_2 / V_1 = 10^(-1/1.2)
+    assert compression_travel(1e-3, 2e5, 2e6, 1.2, 1e-3) == pytest.approx(1 - 10 ** (-1 / 1.2))
+    assert compression_travel(1e-3, 2e6, 2e5, 1.2, 1e-3) == 0.0  # expansion: no travel
+
+
+@pytest.mark.parametrize("w", WELLS)
+@pytest.mark.parametrize("spec", ("fluid_pound:0.4", "gas_interference:0.5"))
+def test_downstroke_compression_follows_the_polytrope(w, spec):
+    """Pound and gas interference alike: where the chamber pressure passes 10 %, 50 % and
+    90 % of the way from its value at the top of the plunger stroke to P_d equals the ideal
+    pump's closed form (polytropic gas from V_g,top at p_top, :func:`compression_travel`)
+    within 3 % of the plunger stroke (liquid compressibility and slippage: < 1 %)."""
+    from rodpump.simulator.pump import P_ATM, compression_travel
+
+    r = run(w, spec)
+    c, x, it = _top_of_plunger_stroke(r)
+    P = np.asarray(c["pump_pressure_Pa"])
+    p = r.params
+    P_top = float(P[it])
+    P_d = float(c["discharge_pressure_Pa"][it])
+    Vg, n, A = float(c["gas_volume_m3"][it]), p.pump.polytropic_exponent, p.pump.plunger_area_m2
+    S_p = float(np.ptp(x))
+    dn = np.arange(it, x.size)
+    assert Vg > 0.05 * A * S_p
+    for k in (0.1, 0.5, 0.9):
+        P_k = P_top + k * (P_d - P_top)
+        j = dn[int(np.argmax(P[dn] >= P_k))]
+        assert P[j] >= P_k
+        want = compression_travel(Vg, P_top + P_ATM, P_k + P_ATM, n, A)
+        assert (x[it] - x[j]) == pytest.approx(want, abs=0.03 * S_p)
 
 
 def plateau(x, F, F_o, which):

@@ -279,6 +279,28 @@ def tubing_friction_coefficient(tapers, tubing_inner_diameter_m: float, viscosit
 
 
 
+def compression_travel(gas_volume_top_m3: float, p_top_Pa: float, p_Pa: float,
+                       polytropic_exponent: float, plunger_area_m2: float) -> float:
+    """Plunger travel down from the top of the stroke until the closed chamber reaches the
+    pressure ``p_Pa`` [m] (closed form of an ideal pump: valves shut, no leaks, liquid
+    incompressible, rigid barrel).
+
+    The chamber's gas, ``gas_volume_top_m3`` [m^3] at the absolute pressure ``p_top_Pa``
+    [Pa] when the plunger starts down, follows the polytrope ``p V^n = const``
+    (``polytropic_exponent`` n [-]), so it is at ``p_Pa`` [Pa, absolute] when the plunger
+    has swept ``V_g,top (1 - (p_top / p)^(1/n))``, divided by ``plunger_area_m2`` [m^2].
+    With ``p = P_d + P_atm`` it is where the travelling valve opens (the knock of a fluid
+    pound, the late opening of gas interference); between the pressures at 90 % and 10 % of
+    the fluid load it is the width of the load drop, set by the compression ratio
+    ``(P_d + P_atm) / p_top``: steep at a large ratio (low-pressure gas), gradual at a small
+    one (a submerged gassy pump).
+    """
+    if p_Pa <= p_top_Pa or gas_volume_top_m3 <= 0.0:
+        return 0.0
+    return (gas_volume_top_m3 * (1.0 - (p_top_Pa / p_Pa) ** (1.0 / polytropic_exponent))
+            / plunger_area_m2)
+
+
 @numba.njit(cache=True, error_model='numpy')
 def plunger_load(P, P_d, pp):
     """Fluid load on the plunger, Eq. (1.22) [N] (downward positive).

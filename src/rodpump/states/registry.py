@@ -176,10 +176,11 @@ def _normal(p, s, f):
 
 
 def _gas_interference(p, s, f):
-    # gassy wells vent gas up the casing against a back-pressure: the submerged pump sees an
-    # intake pressure of at least P_d / 10, so the gas compresses over a small ratio and the
-    # load falls gradually (unlike the low-pressure gas of a pumped-off well)
-    p = _rep(p, "reservoir", casing_pressure_Pa=max(p.reservoir.casing_pressure_Pa, 0.1 * f.P_d))
+    # free gas enters with the liquid at the well's own intake pressure: the casing pressure
+    # [Pa] drawn with the well (a well condition, not the fault's) plus the submergence the
+    # inflow balance sets; the chamber compresses it polytropically from there to P_d
+    # (pump.compression_travel), so the load falls over the travel the compression ratio
+    # gives, gradual at a small ratio (a submerged pump), steep at a large one
     return _rep(p, "pump", free_gas_fraction=s)
 
 
@@ -202,14 +203,13 @@ def _fluid_pound(p, s, f):
     # the reservoir delivers only (1 - s) of the pump displacement even at zero submergence
     r = p.reservoir
     rho = p.fluid.density_kgm3
-    P_wf0 = r.casing_pressure_Pa + rho * G * r.perforation_offset_m
     q = (1.0 - s) * f.q_mean
-    # a pumped-off well: low casing pressure, the barrel half-filled with low-pressure gas
-    # that collapses over a large compression ratio (a sharp "pound")
-    P_c = min(r.casing_pressure_Pa, f.P_d / 60.0)
-    p = _rep(p, "reservoir", casing_pressure_Pa=P_c)
-    r = p.reservoir
-    P_wf0 = P_c + rho * G * r.perforation_offset_m
+    # a pumped-off well: the level at the intake, the barrel part-filled with annulus gas at
+    # the well's own casing pressure P_c [Pa] (drawn with the well, not set by the fault);
+    # the gas collapses over the compression ratio (P_d + P_atm) / (P_c + P_atm), and the
+    # load falls over the travel that ratio gives (pump.compression_travel): sharp at a low
+    # casing pressure, rounder at a high one
+    P_wf0 = r.casing_pressure_Pa + rho * G * r.perforation_offset_m
     P_res = max(r.reservoir_pressure_Pa, P_wf0 + 2e5)
     if r.ipr == "vogel":
         x = P_wf0 / P_res
@@ -346,8 +346,9 @@ _STATES = (
           "travelling valve opens late and the load falls gradually",
           0.05, 0.8, 0.4, "free-gas volume fraction at intake conditions", ("gas_interference",),
           "pump.free_gas_fraction = severity (polytropic gas in the chamber, "
-          "Eqs. (1.23)-(1.24)); casing pressure at least P_d/10 (gas vented up the casing "
-          "against a back-pressure), so the compression ratio is small.", _gas_interference,
+          "Eqs. (1.23)-(1.24)) at the well's own intake pressure (its casing pressure and "
+          "submergence): the load falls over the travel that compresses the gas to P_d.",
+          _gas_interference,
           drawn=(0.15, 0.8)),
     State("gas_lock",
           "so much gas and dead volume that the compression never reaches the discharge "
@@ -361,8 +362,8 @@ _STATES = (
           0.1, 0.7, 0.4, "1 - inflow at zero submergence / mean pump displacement",
           ("fluid_pound",),
           "Reservoir PI (or Vogel q_max) set so that the inflow at zero submergence is "
-          "(1 - severity) of the mean displacement; casing pressure at most P_d/60; the level "
-          "falls to the intake and the pump draws annulus gas at casing pressure.",
+          "(1 - severity) of the mean displacement; the level falls to the intake and the "
+          "pump draws annulus gas at the well's own casing pressure.",
           _fluid_pound, drawn=(0.15, 0.7)),
     State("travelling_valve_leak",
           "worn or cut travelling valve leaks liquid back into the chamber on the upstroke: "
