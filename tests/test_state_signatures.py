@@ -198,6 +198,30 @@ def ideal_drop_width(r):
     return (hi - lo) / float(np.ptp(x))
 
 
+@pytest.mark.parametrize("w", PRESETS)
+def test_gas_interference_intake_pressure_follows_the_gas_law(w):
+    """The free-gas fraction s of gas interference is drawn at the intake pressure where the
+    bounded free gas-liquid ratio R fills s of the mixture: ideal gas, v = R P_atm / p m^3
+    of gas per m^3 of liquid, s = v / (1 + v); a well whose own level stands lower keeps it."""
+    from rodpump.simulator.pump import P_ATM
+    from rodpump.states.registry import GAS_FREE_GLR_MAX
+
+    r = run(w, "gas_interference:0.5")
+    p_abs = r.summary.intake_pressure_Pa + P_ATM
+    v = GAS_FREE_GLR_MAX * P_ATM / p_abs
+    p0 = well(w)
+    floor = (p0.reservoir.casing_pressure_Pa
+             + p0.fluid.density_kgm3 * G * p0.reservoir.gas_entry_height_m + P_ATM)
+    if p_abs > 1.01 * floor:
+        assert v / (1.0 + v) == pytest.approx(0.5, abs=0.01)
+    else:  # casing pressure too high for R: the level at the gas-entry height
+        assert v / (1.0 + v) <= 0.51
+    # a small fraction at a pump whose own inflow balance holds the level below that
+    # pressure: the reservoir is untouched
+    low = apply_states(p0, "gas_interference:0.05")
+    assert low.reservoir == p0.reservoir
+
+
 def test_compression_travel_closed_form():
     from rodpump.simulator.pump import compression_travel
 

@@ -21,6 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from rodpump.errors import ParameterError
+from rodpump.simulator.pump import P_ATM
 from rodpump.simulator.rod_string import couette_damping_factor
 from rodpump.simulator.well import WellParams
 
@@ -175,13 +176,68 @@ def _normal(p, s, f):
     return p
 
 
+#: largest free gas-liquid ratio drawn into a gassy pump [m^3/m^3, gas at P_ATM and
+#: standard temperature per m^3 of liquid]: the free gas left in the liquid past the
+#: intake's natural separation (20 m^3/m^3, about 110 scf/bbl: part of a producing GLR of
+#: some 20-200 m^3/m^3, the rest venting up the annulus; 10 m^3/m^3 was tried, see
+#: docs/validation.md)
+GAS_FREE_GLR_MAX = 20.0
+
+
+def free_gas_intake_pressure(alpha: float, glr: float = GAS_FREE_GLR_MAX) -> float:
+    """Absolute intake pressure [Pa] at which a free gas-liquid ratio ``glr`` [m^3/m^3 at
+    P_ATM] occupies the volume fraction ``alpha`` [-] of the drawn mixture.
+
+    Gas law (ideal gas, intake temperature taken at the standard one, z = 1): the gas of
+    one m^3 of liquid fills ``v = glr P_ATM / p`` [m^3] at the absolute pressure ``p``, so
+    ``alpha = v / (1 + v)`` and ``p = glr P_ATM (1 - alpha) / alpha``.
+    """
+    return glr * P_ATM * (1.0 - alpha) / alpha
+
+
+def _equilibrium_submergence(p, q_liq: float) -> float | None:
+    """Submergence [m] where the reservoir delivers ``q_liq`` [m^3/s] (IPR inverted;
+    the level given with the well if it is given), ``None`` if the well cannot."""
+    r = p.reservoir
+    rho = p.fluid.density_kgm3
+    h = r.given_submergence_m(rho, p.wellbore.pump_depth_m)
+    if h is not None:
+        return h
+    if r.ipr == "vogel":
+        y = q_liq / max(r.vogel_qmax_m3s, 1e-30)
+        if y >= 1.0:
+            return None
+        x = (-0.2 + math.sqrt(0.04 + 3.2 * (1.0 - y))) / 1.6  # 0.8x^2 + 0.2x = 1 - y
+        P_wf = x * r.reservoir_pressure_Pa
+    else:
+        if r.productivity_index_m3sPa <= 0.0:
+            return None
+        P_wf = r.reservoir_pressure_Pa - q_liq / r.productivity_index_m3sPa
+    return (P_wf - r.casing_pressure_Pa) / (rho * G) - r.perforation_offset_m
+
+
 def _gas_interference(p, s, f):
     # free gas enters with the liquid at the well's own intake pressure: the casing pressure
-    # [Pa] drawn with the well (a well condition, not the fault's) plus the submergence the
-    # inflow balance sets; the chamber compresses it polytropically from there to P_d
-    # (pump.compression_travel), so the load falls over the travel the compression ratio
-    # gives, gradual at a small ratio (a submerged pump), steep at a large one
-    return _rep(p, "pump", free_gas_fraction=s)
+    # [Pa] drawn with the well (a well condition, not the fault's) plus the submergence; the
+    # chamber compresses it polytropically from there to P_d (pump.compression_travel).
+    # A free gas-liquid ratio R [m^3/m^3 at P_ATM] fills alpha = v/(1+v), v = R P_ATM/p, of
+    # the drawn volume at the absolute intake pressure p, so a free-gas fraction s needs
+    # p <= GAS_FREE_GLR_MAX P_ATM (1-s)/s (free_gas_intake_pressure): gas interference is a
+    # low-submergence condition (the level near an intake set above the perforations, where
+    # the pump draws the gas the annulus would vent). A well whose inflow balance holds the
+    # level higher has its level held at that pressure (not below the gas-entry height, so
+    # no annulus gas comes in), which sets the compression ratio (P_d + P_atm)/p and the
+    # travel before the travelling valve opens.
+    r = p.reservoir
+    rho = p.fluid.density_kgm3
+    p = _rep(p, "pump", free_gas_fraction=s)
+    h_own = _equilibrium_submergence(p, (1.0 - s) * f.q_mean)
+    h_max = (free_gas_intake_pressure(s) - P_ATM - r.casing_pressure_Pa) / (rho * G)
+    h_max = min(max(h_max, r.gas_entry_height_m), p.wellbore.pump_depth_m)
+    if h_own is not None and h_own <= h_max:
+        return p
+    return _rep(p, "reservoir", submergence_m=h_max, dynamic_fluid_level_m=None,
+                pump_intake_pressure_Pa=None, initial_submergence_m=None)
 
 
 def _gas_lock(p, s, f):
@@ -347,7 +403,10 @@ _STATES = (
           0.05, 0.8, 0.4, "free-gas volume fraction at intake conditions", ("gas_interference",),
           "pump.free_gas_fraction = severity (polytropic gas in the chamber, "
           "Eqs. (1.23)-(1.24)) at the well's own intake pressure (its casing pressure and "
-          "submergence): the load falls over the travel that compresses the gas to P_d.",
+          "submergence), the level held no higher than where a free gas-liquid ratio of "
+          "GAS_FREE_GLR_MAX (20 m^3/m^3) fills that fraction (gas law, "
+          "free_gas_intake_pressure): the load falls over the travel that compresses the "
+          "gas to P_d.",
           _gas_interference,
           drawn=(0.15, 0.8)),
     State("gas_lock",
