@@ -246,36 +246,69 @@ class PumpParams:
 
 def tubing_friction_coefficient(tapers, tubing_inner_diameter_m: float, viscosity_Pas: float,
                                 plunger_area_m2: float) -> float:
-    """Laminar friction of the liquid column lifted by the plunger, ``dP = R v_pl`` [Pa s/m].
+    """Laminar friction of the liquid column lifted by the plunger, as ``dP = R v_pl`` on the
+    plunger area [Pa s/m]: ``A_pl R v`` is the viscous force of the rising column on the rods
+    and plunger beyond the rods' Couette drag (which the rod damping already carries,
+    :func:`rodpump.simulator.rod_string.couette_damping_factor`).
 
-    On the upstroke the plunger pushes ``Q = A_pl v_pl`` up the rod-tubing annulus while
-    the rods move up with it (taken at the plunger speed).  Concentric annulus, outer
-    radius ``R`` still, inner radius ``r`` moving at ``v`` (Poiseuille plus Couette, Bird,
-    Stewart and Lightfoot, annular flow):
+    On the upstroke the plunger pushes ``Q = (A_pl - A_r) v`` up the rod-tubing annulus of
+    each taper (the rods leave the tubing at the stuffing box) while the rods move up with
+    it.  Concentric annulus, tubing radius ``R`` still, rod radius ``r`` moving at ``v``
+    (Poiseuille plus Couette, Bird, Stewart and Lightfoot, annular flow):
 
-        Q = pi dP/(8 mu L) [R^4 - r^4 - (R^2 - r^2)^2 / ln(R/r)]
-            + pi v [(R^2 - r^2) / (2 ln(R/r)) - r^2],
+        Q = pi dP/(8 mu L) B + a_c v,   B = R^4 - r^4 - (R^2 - r^2)^2 / ln(R/r),
+        a_c = pi [(R^2 - r^2) / (2 ln(R/r)) - r^2]   (the Couette flux per speed [m^2]),
 
-    so the pressure the column needs above the plunger is, summed over the tapers,
-    ``dP = sum 8 mu L_i (A_pl - a_c,i) v / (pi B_i)``, with ``a_c`` the Couette term per
-    speed and ``B`` the bracket.  It raises the upstroke load of viscous oil in proportion
-    to the plunger speed (the bulging upper line of a heavy-oil card); on the downstroke the
-    liquid in the tubing hardly moves and the drag of the falling rods is the rods'
-    damping (:func:`rodpump.simulator.rod_string.couette_damping_factor`).
+    so ``dP = 8 mu L (A_pl - A_r - a_c) v / (pi B)`` [Pa] acts on the plunger's top face
+    ``A_pl - A_r`` [m^2], and the pressure-driven flow, faster than the rods at their
+    surface, lowers the rods' drag from the Couette value ``2 pi mu L v / ln(R/r)`` [N] by
+    ``a_c dP``.  The force beyond the Couette drag is therefore
+
+        F = (A_pl - A_r - a_c) dP = 8 mu L (A_pl - A_r - a_c)^2 v / (pi B)  [N],
+
+    the column's extra dissipation over the Couette flow (never negative: Couette flow is
+    the least dissipating flow at the given wall speeds), and ``R = F / (A_pl v)`` summed
+    over the tapers.  (The previous form applied the full ``dP`` for ``Q = A_pl v`` to
+    ``A_pl`` on top of the Couette drag: two to three times this force for plungers of
+    1.5 in and larger.)  It raises the upstroke load of viscous oil in proportion to the
+    plunger speed (the bulging upper line of a heavy-oil card).
+
+    On the downstroke the falling rods displace ``A_r v`` up the annulus against their own
+    Couette flux; the same closed form gives ``8 mu L (A_r + a_c)^2 v / (pi B)`` beyond the
+    Couette drag (:func:`tubing_downstroke_friction_N_s_m`), which the kernel does not
+    apply: the rods' downstroke drag is their Couette damping only.
     """
+    return sum(_annulus_extra(t, tubing_inner_diameter_m, viscosity_Pas, plunger_area_m2, True)
+               for t in tapers) / plunger_area_m2
+
+
+def tubing_downstroke_friction_N_s_m(tapers, tubing_inner_diameter_m: float,
+                                     viscosity_Pas: float) -> float:
+    """Viscous force per rod speed of the falling rods beyond their Couette drag [N s/m].
+
+    With the travelling valve open the rods entering the tubing push ``A_r v`` up each
+    taper's annulus; by :func:`tubing_friction_coefficient`'s closed form the force is
+    ``8 mu L (A_r + a_c)^2 / (pi B)`` per speed.  Reported (docs/validation.md), not applied
+    by the kernel.
+    """
+    return sum(_annulus_extra(t, tubing_inner_diameter_m, viscosity_Pas, 0.0, False)
+               for t in tapers)
+
+
+def _annulus_extra(t, tubing_inner_diameter_m, viscosity_Pas, plunger_area_m2, up):
+    """One taper's column force beyond the Couette drag per speed, up- or downstroke [N s/m]."""
     Rt = tubing_inner_diameter_m / 2.0
-    out = 0.0
-    for t in tapers:
-        r = t.diameter_m / 2.0
-        if r >= Rt:
-            raise ParameterError(
-                f"wellbore.tubing_inner_diameter_m = {tubing_inner_diameter_m:g} m must be "
-                f"larger than the rod diameter {t.diameter_m:g} m")
-        ln = math.log(Rt / r)
-        B = Rt**4 - r**4 - (Rt * Rt - r * r) ** 2 / ln
-        a_c = math.pi * ((Rt * Rt - r * r) / (2.0 * ln) - r * r)
-        out += 8.0 * viscosity_Pas * t.length_m * max(plunger_area_m2 - a_c, 0.0) / (math.pi * B)
-    return out
+    r = t.diameter_m / 2.0
+    if r >= Rt:
+        raise ParameterError(
+            f"wellbore.tubing_inner_diameter_m = {tubing_inner_diameter_m:g} m must be "
+            f"larger than the rod diameter {t.diameter_m:g} m")
+    ln = math.log(Rt / r)
+    B = Rt**4 - r**4 - (Rt * Rt - r * r) ** 2 / ln
+    a_c = math.pi * ((Rt * Rt - r * r) / (2.0 * ln) - r * r)
+    A_r = math.pi * r * r
+    m = (plunger_area_m2 - A_r - a_c) if up else (A_r + a_c)
+    return 8.0 * viscosity_Pas * t.length_m * m * m / (math.pi * B)
 
 
 

@@ -383,6 +383,16 @@ def _under_cb(p, s, f):
     return _rep(p, "masses", counterweight_mass_kg=p.masses.counterweight_mass_kg * (1 - s))
 
 
+#: Liquid viscosities the population draws for ``heavy_oil`` [Pa s].  The rods must fall
+#: under their buoyant weight against the viscous drag (rods' Couette drag, the column they
+#: displace up the annulus, :func:`rodpump.simulator.pump.tubing_downstroke_friction_N_s_m`,
+#: and the plunger's shear): at the peak polished-rod speed that drag is 0.34 of the
+#: buoyant weight at 0.3 Pa s (median of 80 population wells), 0.57 at 0.5 and 1.15 at
+#: 1.0 Pa s, where 59 % of the wells could not run at their speed (rod float, the
+#: "rod hang-up" that moved the most viscous primary heavy oil to progressing-cavity pumps:
+#: Dunn, Matthews and Zahacy, SPE 30271, 1995).  Up to 1.0 Pa s stays allowed in a spec.
+HEAVY_OIL_DRAWN = (0.05, 0.5)
+
 #: Severities the population draws (``State.drawn``): from where each state shows on the
 #: card, so that a training sample carries the label an analyst reading the card would
 #: give it (below, the card lies within the spread of normal cards, whose unloading takes
@@ -490,9 +500,11 @@ _STATES = (
           0.05, 1.0, 0.3, "liquid viscosity [Pa s]", ("heavy_oil",),
           "fluid.viscosity_Pas = severity; Gibbs damping factor raised by the Couette drag "
           "2 pi mu / ln(D_t/d_r) of each taper; the liquid column the rising plunger lifts "
-          "needs the laminar annulus pressure drop R v_pl above the plunger "
-          "(pump.tubing_friction_coefficient, applied to every well by its viscosity).",
-          _heavy_oil),
+          "needs the laminar annulus force beyond the rods' Couette drag, A_pl R v_pl "
+          "(pump.tubing_friction_coefficient, applied to every well by its viscosity). "
+          "The population draws 0.05-0.5 Pa s: above that the downstroke drag exceeds "
+          "half the buoyant rod weight on most population wells (rod fall).",
+          _heavy_oil, drawn=HEAVY_OIL_DRAWN),
     State("flowing_well",
           "reservoir pressure lifts the liquid to the pump discharge pressure: the valves open "
           "almost together (above 1 both stand open) and the card collapses to a thin band "
