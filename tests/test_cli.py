@@ -95,7 +95,8 @@ def test_bad_input_gives_one_clear_line(tmp_path, args, name):
     assert r.returncode == 2
     err = r.stderr.strip().splitlines()
     assert len(err) == 1, r.stderr
-    assert err[0].startswith("rodpump: error:")
+    # a number option outside its range is refused by the parser, which names the command
+    assert err[0].startswith(("rodpump: error:", "rodpump simulate: error:"))
     assert name in err[0]
     assert "Traceback" not in r.stderr
     assert not (tmp_path / "o" / "summary.json").exists()

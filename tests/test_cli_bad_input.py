@@ -22,7 +22,7 @@ import signal
 
 import pytest
 
-from rodpump.cli import build_parser, main
+from rodpump.cli import Number, leaf_commands, main
 
 #: options that take a value but are no user input to fuzz (or that start servers/peers)
 SKIP_OPTIONS = {"--host", "--scheduler", "--peer"}
@@ -41,18 +41,7 @@ ACCEPTED: set[tuple[str, str]] = {
 
 def _commands():
     """(path, parser) for every leaf subcommand."""
-    out = []
-
-    def walk(p, prefix):
-        for a in p._actions:
-            if isinstance(a, argparse._SubParsersAction):
-                for name, sp in a.choices.items():
-                    walk(sp, prefix + [name])
-                return
-        out.append((prefix, p))
-
-    walk(build_parser(), [])
-    return out
+    return leaf_commands()
 
 
 def _garbage_files(tmp):
@@ -73,9 +62,9 @@ def _bad_values(action, tmp):
     t = action.type
     if action.choices:
         return ["no-such-choice"]
-    if t is int:
+    if isinstance(t, Number) and t.integer:
         return ["abc", "-1", "1.5", "nan", ""]
-    if t is float:
+    if isinstance(t, Number):
         return ["abc", "nan", "inf", "-1e300", ""]
     dest = action.dest
     if dest in ("preset",):

@@ -118,8 +118,9 @@ def test_fleet_store_option_before_or_after_the_command(tmp_path, monkeypatch):
 @pytest.mark.parametrize("value", ["nan", "inf", "-inf"])
 def test_a_non_finite_set_point_names_the_allowed_range(value, tmp_path, monkeypatch):
     rc, _, err = _run(["fleet", "alarms", f"--fillage-set-point={value}"], monkeypatch, tmp_path)
-    assert rc == 2 and err == [f"rodpump: error: --fillage-set-point = {value} is not a finite "
-                               "number in the allowed range [0, 1]"], err
+    assert rc == 2 and err == [f"rodpump fleet alarms: error: --fillage-set-point = {value} is "
+                               "not a finite number in the allowed range [0, 1] (see rodpump "
+                               "fleet alarms --help)"], err
 
 
 @pytest.mark.parametrize("cmd", [["alarms"], ["trend", "W-1"], ["analyze"],

@@ -536,9 +536,13 @@ def test_fleet_alarms_persist_k_m_run_or_exit_2_naming_the_option(empty_fleet_st
     lines = err.splitlines()
     assert rc == 2 and len(lines) == 1 and "Traceback" not in err, (argv, rc, err)
     if not isinstance(kk, int):         # argparse reads --persist-k first
-        assert f"--persist-k: '{kk}' is not a whole number (allowed 1 to" in lines[0], lines
+        assert f"--persist-k = '{kk}' is not an integer in the allowed range [1, 1000]" \
+            in lines[0], lines
+    elif not 1 <= kk <= 1000:
+        assert f"--persist-k = {kk} " in lines[0] and "[1, 1000]" in lines[0], lines
     elif not isinstance(mm, int):
-        assert f"--persist-m: '{mm}' is not a whole number (allowed 1 to 1000)" in lines[0], lines
+        assert f"--persist-m = '{mm}' is not an integer in the allowed range [1, 1000]" \
+            in lines[0], lines
     elif not 1 <= mm <= 1000:
         assert f"--persist-m = {mm} " in lines[0] and "[1, 1000]" in lines[0], lines
     else:

@@ -400,7 +400,8 @@ def test_overloaded_motor_is_reported():
     (["simulate", "--out", "x", "--preset", "../../etc/passwd"], "not a built-in preset"),
     (["simulate", "--out", "x", "--params", ""], "--params = '' is empty"),
     (["simulate", "--out", "x" * 300], "longer than the file system allows"),
-    (["simulate", "--out", "x", "--cycles", "abc"], "invalid int value"),
+    (["simulate", "--out", "x", "--cycles", "abc"],
+     "--cycles = 'abc' is not an integer in the allowed range [1, 10000]"),
 ])
 def test_bad_paths_and_options_give_one_line(tmp_path, capsys, monkeypatch, args, word):
     monkeypatch.chdir(tmp_path)

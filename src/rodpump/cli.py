@@ -7,6 +7,7 @@ with status 2; no traceback.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from rodpump.errors import ParameterError, SimulationError
@@ -91,8 +92,6 @@ def _cmd_simulate(args) -> int:
 
     check_out_path("--out", args.out, folder=True)
     say_if_link("--out", args.out)
-    if args.cycles is not None and not 1 <= args.cycles <= 10000:
-        raise ParameterError(f"--cycles = {args.cycles} is outside the allowed range [1, 10000]")
     p = resolve_params(args.preset, args.params, args.set)
     if getattr(args, "state", None):
         from rodpump.states import apply_states
@@ -176,8 +175,6 @@ def _cmd_unit_table(args) -> int:
 
     if args.out is not None:
         check_out_path("--out", args.out, folder=False)
-    if not 3 <= args.points <= 100000:
-        raise ParameterError(f"--points = {args.points} is outside the allowed range [3, 100000]")
     p = resolve_params(args.preset, args.params, args.set)
     tab = unit_table(p.geometry, n_points=args.points)
     if args.out is not None:
@@ -205,8 +202,94 @@ def _cmd_unit_table(args) -> int:
     return 0
 
 
+class Number:
+    """An argparse ``type`` that knows its option's allowed range: build it with
+    :func:`int_in` or :func:`float_in`.  The range check of the option is this one (no second
+    check in the command); :class:`_Parser` gives it the option's name, so that text that is
+    not such a number, or a number outside the range, is one line naming the option, the
+    value and the range: ``--cycles = 'abc' is not an integer in the allowed range [1, 10000]``.
+    """
+
+    def __init__(self, integer: bool, lo=None, hi=None, unit: str = "", *,
+                 lo_open: bool = False, hi_open: bool = False, or_inf: bool = False,
+                 name: str = "value", choices=None):
+        self.integer, self.lo, self.hi, self.unit = integer, lo, hi, unit
+        self.lo_open, self.hi_open, self.or_inf = lo_open, hi_open, or_inf
+        self.name, self.choices = name, choices
+        self.__name__ = "integer" if integer else "number"  # argparse's fallback wording
+
+    def named(self, name: str, choices=None) -> Number:
+        """This range for option ``name`` (with ``choices``, their list is the message)."""
+        return Number(self.integer, self.lo, self.hi, self.unit, lo_open=self.lo_open,
+                      hi_open=self.hi_open, or_inf=self.or_inf, name=name, choices=choices)
+
+    @property
+    def allowed(self) -> str:
+        """The allowed range as the messages write it, e.g. ``[1, 10000]``."""
+        from rodpump.errors import allowed_range
+
+        return allowed_range(self.lo, self.hi, unit=self.unit, lo_open=self.lo_open,
+                             hi_open=self.hi_open)
+
+    def __call__(self, text: str):
+        from rodpump.errors import check_int, check_range, not_in_range
+
+        try:
+            if self.choices is not None:
+                try:
+                    return (int if self.integer else float)(text)
+                except ValueError:
+                    raise ParameterError(f"{self.name} = {text!r} is not one of "
+                                         f"{', '.join(map(str, self.choices))}") from None
+            if self.integer:
+                try:
+                    value = int(text)
+                except ValueError:
+                    value = text  # check_int refuses it, naming the range
+                return check_int(self.name, value, self.lo, self.hi)
+            try:
+                value = float(text)
+            except ValueError:
+                raise not_in_range(self.name, text, "a number", self.allowed) from None
+            if self.or_inf and value == math.inf:
+                return value
+            return check_range(self.name, value, self.lo, self.hi, unit=self.unit,
+                               lo_open=self.lo_open, hi_open=self.hi_open)
+        except ParameterError as e:
+            raise argparse.ArgumentTypeError(f"{e}{' or inf' if self.or_inf else ''}") from None
+
+
+def int_in(lo: int | None, hi: int | None) -> Number:
+    """argparse ``type=`` of an integer option in [lo, hi] (``None``: unbounded side)."""
+    return Number(True, lo, hi)
+
+
+def float_in(lo: float | None, hi: float | None, unit: str = "", *, lo_open: bool = False,
+             hi_open: bool = False, or_inf: bool = False) -> Number:
+    """argparse ``type=`` of a real-number option in [lo, hi] ``unit`` (finite; ``None``:
+    unbounded side; ``lo_open``/``hi_open``: the bound itself is excluded; ``or_inf``: also
+    ``inf``)."""
+    return Number(False, lo, hi, unit, lo_open=lo_open, hi_open=hi_open, or_inf=or_inf)
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (``rodpump: error: ...``, exit 2), like the rest."""
+    """argparse with one-line errors (``rodpump: error: ...``, exit 2), like the rest.
+
+    Every number option states its range (``type=int_in(lo, hi)`` / ``float_in(lo, hi,
+    unit)``): a bare ``type=int`` or ``type=float`` is refused when the parser is built."""
+
+    def add_argument(self, *args, **kwargs):
+        t = kwargs.get("type")
+        if t is int or t is float:
+            raise TypeError(f"{args[0] if args else kwargs.get('dest')}: give the allowed range "
+                            f"with type=int_in(lo, hi) or float_in(lo, hi, unit) "
+                            f"(rodpump.cli), not type={t.__name__}")
+        if isinstance(t, Number):
+            longs = [a for a in args if a.startswith("--")]
+            name = max(longs, key=len) if longs else (kwargs.get("metavar") or
+                                                      kwargs.get("dest") or args[0])
+            kwargs["type"] = t.named(name, kwargs.get("choices"))
+        return super().add_argument(*args, **kwargs)
 
     def error(self, message):
         # a missing command is named by its choices, not by the internal dest ("fleet_cmd")
@@ -214,6 +297,11 @@ class _Parser(argparse.ArgumentParser):
             if (isinstance(a, argparse._SubParsersAction) and a.dest
                     and message == f"the following arguments are required: {a.dest}"):
                 message = f"a command is required: one of {', '.join(a.choices)}"
+        # a Number's message names the option itself: not "argument --x: --x = ..."
+        head, _, rest = message.partition(": ")
+        if head.startswith("argument ") and any(rest.startswith(f"{n} = ")
+                                                for n in head[len("argument "):].split("/")):
+            message = rest
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
@@ -234,7 +322,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("simulate", help="simulate a well to periodic steady state")
     well_args(sp)
-    sp.add_argument("--cycles", type=int, help="run exactly N cycles (default: until periodic)")
+    sp.add_argument("--cycles", type=int_in(1, 10000),
+                    help="run exactly N cycles (default: until periodic)")
     sp.add_argument("--state", metavar="NAME[:SEVERITY][+...]",
                     help="working state(s), e.g. gas_interference:0.6+travelling_valve_leak "
                          "(see `rodpump states`)")
@@ -253,7 +342,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("unit-table", help="crank angle, polished rod position and torque factor "
                         "(and which way the unit turns)")
     well_args(sp)
-    sp.add_argument("--points", type=int, default=37, help="rows over one revolution (default 37)")
+    sp.add_argument("--points", type=int_in(3, 100000), default=37,
+                    help="rows over one revolution (default 37)")
     sp.add_argument("--units", choices=("si", "field"), default="si",
                     help="printed lengths in m (si) or inches (field); the CSV is always SI")
     sp.add_argument("--out", help="write CSV here instead of printing")
@@ -270,6 +360,23 @@ def build_parser() -> argparse.ArgumentParser:
             continue  # capability package not present in this build
         importlib.import_module(mod).add_commands(sub, well_args)
     return ap
+
+
+def leaf_commands(parser: argparse.ArgumentParser | None = None) -> list:
+    """``(path, parser)`` of every command that runs (``["fleet", "alarms"]``, ...), walked
+    from ``parser`` (default :func:`build_parser`): what the tests of every command iterate."""
+    out = []
+
+    def walk(p, path):
+        subs = [a for a in p._actions if isinstance(a, argparse._SubParsersAction)]
+        if not subs:
+            out.append((path, p))
+        for a in subs:
+            for name, sp in a.choices.items():
+                walk(sp, path + [name])
+
+    walk(build_parser() if parser is None else parser, [])
+    return out
 
 
 #: capability command modules, in the order their commands appear in ``rodpump --help``
@@ -317,7 +424,12 @@ def _one_line(e: Exception) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
-    args = ap.parse_args(argv)
+    try:
+        args = ap.parse_args(argv)
+    except SystemExit as e:
+        if not e.code:  # --help, --version
+            raise
+        return e.code  # bad input: the parser printed its one line (a range is checked there)
     try:
         return run_command(args)
     except ParameterError as e:

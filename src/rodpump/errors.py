@@ -25,8 +25,28 @@ class WorkWarning(UserWarning):
     """A run is estimated to take long (the message gives the estimate)."""
 
 
-def as_number(name: str, value, unit: str = "") -> float:
-    """``value`` as a float, or a :class:`ParameterError` naming ``name``.
+def allowed_range(lo=None, hi=None, *, unit: str = "", lo_open: bool = False,
+                  hi_open: bool = False) -> str:
+    """The allowed range as every message writes it: ``[1, 10000]``, ``(0, 86400] s``,
+    ``[1, inf)``; ``None`` is an open, infinite side."""
+    def b(x, inf):
+        return inf if x is None else (str(x) if isinstance(x, (int, np.integer))
+                                      and not isinstance(x, bool) else f"{x:g}")
+    rng = (f"{'(' if lo_open or lo is None else '['}{b(lo, '-inf')}, {b(hi, 'inf')}"
+           f"{')' if hi_open or hi is None else ']'}")
+    return rng + (f" {unit}" if unit else "")
+
+
+def not_in_range(name: str, value, kind: str, allowed: str) -> ParameterError:
+    """The one-line error of a value that is not ``kind`` (``"an integer"``, ``"a number"``)
+    inside ``allowed`` (:func:`allowed_range`): ``--cycles = 'abc' is not an integer in the
+    allowed range [1, 10000]``."""
+    return ParameterError(f"{name} = {value!r} is not {kind} in the allowed range {allowed}")
+
+
+def as_number(name: str, value, unit: str = "", allowed: str = "") -> float:
+    """``value`` as a float, or a :class:`ParameterError` naming ``name`` (and the
+    ``allowed`` range, :func:`allowed_range`, when given).
 
     Only real numbers are accepted (Python or NumPy ints and floats).  Strings are refused
     even when they look like numbers: units are read at the edges (parameter files, ``--set``,
@@ -35,28 +55,38 @@ def as_number(name: str, value, unit: str = "") -> float:
     refused as well.
     """
     u = f" [{unit}]" if unit else ""
+    where = f" in the allowed range {allowed}" if allowed else u
     if isinstance(value, (str, bytes)):
         raise ParameterError(
-            f"{name} = {value!r} is a string; give a number{u} (SI) - strings with units such "
-            f"as '2.25 in' are read by parameter files and --set, or use "
+            f"{name} = {value!r} is a string; give a number{where} (SI) - strings with units "
+            f"such as '2.25 in' are read by parameter files and --set, or use "
             f"rodpump.units.parse_quantity")
     if value is None or isinstance(value, (bool, np.bool_)) or isinstance(value, complex) \
             or not isinstance(value, (numbers.Real, np.integer, np.floating)):
+        if allowed:
+            raise not_in_range(name, value, "a number", allowed)
         raise ParameterError(f"{name} = {value!r} is not a number{u}")
     return float(value)
 
 
-def check_int(name: str, value, lo: int, hi: int) -> int:
-    """Validate an integer parameter in [lo, hi] (a float with an integral value is accepted)."""
+def check_int(name: str, value, lo: int | None, hi: int | None) -> int:
+    """Validate an integer parameter in [lo, hi] (a float with an integral value is accepted;
+    ``None``: unbounded on that side)."""
+    rng = allowed_range(lo, hi)
+    bad = not_in_range(name, value, "an integer", rng)
     if isinstance(value, (str, bytes)) or value is None or isinstance(value, (bool, np.bool_)) \
             or not isinstance(value, (numbers.Real, np.integer, np.floating)):
-        raise ParameterError(f"{name} = {value!r} is not an integer in the allowed range "
-                             f"[{lo}, {hi}]")
-    f = float(value)
-    if not math.isfinite(f) or not f.is_integer() or not lo <= f <= hi:
-        raise ParameterError(f"{name} = {value!r} is not an integer in the allowed range "
-                             f"[{lo}, {hi}]")
-    return int(f)
+        raise bad
+    if isinstance(value, (int, np.integer)):
+        v = int(value)
+    else:
+        f = float(value)
+        if not math.isfinite(f) or not f.is_integer():
+            raise bad
+        v = int(f)
+    if (lo is not None and v < lo) or (hi is not None and v > hi):
+        raise ParameterError(f"{name} = {v} is outside the allowed range {rng}")
+    return v
 
 
 def check_range(name: str, value, lo=None, hi=None, *, unit: str = "",
@@ -82,10 +112,8 @@ def check_range(name: str, value, lo=None, hi=None, *, unit: str = "",
         ``value`` converted to float.
     """
     u = f" {unit}" if unit else ""
-    v = as_number(name, value, unit)
-    lo_s = "-inf" if lo is None else f"{lo:g}"
-    hi_s = "inf" if hi is None else f"{hi:g}"
-    rng = f"{'(' if lo_open or lo is None else '['}{lo_s}, {hi_s}{')' if hi_open or hi is None else ']'}"
+    rng = allowed_range(lo, hi, lo_open=lo_open, hi_open=hi_open)
+    v = as_number(name, value, unit, allowed=rng + u)
     if not math.isfinite(v):
         raise ParameterError(f"{name} = {v}{u} is not a finite number in the allowed range "
                              f"{rng}{u}")

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rodpump.cli import float_in, int_in
 from rodpump.errors import ParameterError
 
 
@@ -72,15 +73,15 @@ def add_commands(sub, well_args):
                     help="Gibbs' Fourier series (default) or finite differences")
     sp.add_argument("--out", required=True, help="output folder")
     sp.add_argument("--plot", action="store_true", help="also write PNG figures")
-    sp.add_argument("--spm", type=float, help="strokes per minute (when the card has no times "
+    sp.add_argument("--spm", type=float_in(0.1, 120), help="strokes per minute (when the card has no times "
                     "and no SPM header)")
     sp.add_argument("--damping", help="Gibbs damping factor D, 'match' for the energy-matched "
                     "damping, or 'downstroke' for the D at which the pump card's downstroke "
                     "load is zero (default: rods.damping_factor of the parameters)")
     sp.add_argument("--fluid-level", help="measured (acoustic) fluid level below surface for "
                     "--damping match, e.g. '3400 ft' or 1050 (m)")
-    sp.add_argument("--harmonics", type=int, help="Gibbs harmonics (default 60)")
-    sp.add_argument("--fd-points", type=int, default=400,
+    sp.add_argument("--harmonics", type=int_in(1, None), help="Gibbs harmonics (default 60)")
+    sp.add_argument("--fd-points", type=int_in(16, 200000), default=400,
                     help="finite-difference time grid, minimum points (default 400)")
     sp.add_argument("--diagnose", action="store_true",
                     help="also diagnose the working state from the computed pump card "
@@ -183,8 +184,6 @@ def _period(card, args, p):
     if card.period_s is not None:
         return card.period_s, ("time column" if card.meta.get("time_column") else "card header SPM")
     if args.spm is not None:
-        if not (math.isfinite(args.spm) and 0.1 <= args.spm <= 120.0):
-            raise ParameterError(f"--spm = {args.spm:g} is outside the allowed range [0.1, 120]")
         return 60.0 / args.spm, "--spm"
     side = Path(args.card).parent / "summary.json"
     if side.is_file():
@@ -280,12 +279,6 @@ def _cmd_analyze(args) -> int:
             if not (math.isfinite(damping) and 0.0 <= damping <= 5.0):
                 raise ParameterError(f"--damping = {args.damping} is outside the allowed range "
                                      f"[0, 5]")
-    if args.harmonics is not None and args.harmonics < 1:
-        raise ParameterError(f"--harmonics = {args.harmonics} is outside the allowed range "
-                             f"[1, {(card.n - 1) // 2}]")
-    if not 16 <= args.fd_points <= 200000:
-        raise ParameterError(f"--fd-points = {args.fd_points} is outside the allowed range "
-                             f"[16, 200000]")
     level = None
     if args.fluid_level is not None and damping != "match":
         raise ParameterError(f"--fluid-level = {args.fluid_level!r} is used by --damping match "

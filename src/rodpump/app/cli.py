@@ -6,6 +6,7 @@ import errno
 import socket
 import sys
 
+from rodpump.cli import float_in, int_in
 from rodpump.errors import ParameterError
 
 
@@ -16,10 +17,11 @@ def add_commands(sub, well_args) -> None:
     sp.add_argument("--host", default="127.0.0.1",
                     help="interface to bind (default 127.0.0.1; 0.0.0.0 exposes the server "
                          "to the network)")
-    sp.add_argument("--port", type=int, default=8765, help="TCP port (default 8765; 0: any free)")
-    sp.add_argument("--workers", type=int, default=2,
+    sp.add_argument("--port", type=int_in(0, 65535), default=8765,
+                    help="TCP port (default 8765; 0: any free)")
+    sp.add_argument("--workers", type=int_in(1, 64), default=2,
                     help="simulation worker processes (default 2)")
-    sp.add_argument("--max-sim-time", type=float, default=600.0, metavar="S",
+    sp.add_argument("--max-sim-time", type=float_in(0, 86400, "s", lo_open=True), default=600.0, metavar="S",
                     help="longest simulated time one request may ask for [s] (default 600)")
     sp.add_argument("--fleet-db", default=None,
                     help="fleet store behind /fleet and /api/fleet (a SQLite file or a "
@@ -33,13 +35,6 @@ def add_commands(sub, well_args) -> None:
 
 
 def _cmd_serve(args) -> int:
-    if not 0 <= args.port <= 65535:
-        raise ParameterError(f"--port = {args.port} is outside the allowed range [0, 65535]")
-    if not 1 <= args.workers <= 64:
-        raise ParameterError(f"--workers = {args.workers} is outside the allowed range [1, 64]")
-    if not 0 < args.max_sim_time <= 86400:
-        raise ParameterError(f"--max-sim-time = {args.max_sim_time:g} s is outside the allowed "
-                             f"range (0, 86400] s")
     try:
         infos = socket.getaddrinfo(args.host, args.port, type=socket.SOCK_STREAM)
     except (socket.gaierror, UnicodeError) as e:

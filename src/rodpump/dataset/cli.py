@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import sys
 
+from rodpump.cli import int_in
+
 
 def _fmt_bytes(b: int) -> str:
     for unit in ("B", "kB", "MB", "GB"):
@@ -90,24 +92,25 @@ def add_commands(sub, well_args) -> None:
 
     sp = dsub.add_parser("generate", help="simulate N labelled samples into Parquet shards "
                          "(resumes an interrupted set in the same folder)")
-    sp.add_argument("--n", type=int, required=True, help="number of samples")
+    sp.add_argument("--n", type=int_in(1, 10_000_000), required=True, help="number of samples")
     sp.add_argument("--out", required=True, help="output folder (an existing set is resumed)")
-    sp.add_argument("--seed", type=int, default=0, help="seed of the set (default 0)")
+    sp.add_argument("--seed", type=int_in(0, 2**63 - 1), default=0, help="seed of the set (default 0)")
     sp.add_argument("--states", help="comma-separated states to draw from, '+' combines "
                     "(e.g. normal,gas_interference,travelling_valve_leak+gas_interference); "
                     "default all (see `rodpump states`)")
-    sp.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    sp.add_argument("--workers", type=int_in(1, 1024), help="local worker processes (default: all cores)")
     sp.add_argument("--scheduler", metavar="ADDRESS",
                     help="run on this dask.distributed scheduler (e.g. tcp://host:8786)")
-    sp.add_argument("--points", type=int, default=200, help="points per cycle (default 200)")
-    sp.add_argument("--per-well", type=int, default=4,
+    sp.add_argument("--points", type=int_in(16, 4096), default=200, help="points per cycle (default 200)")
+    sp.add_argument("--per-well", type=int_in(1, 1000), default=4,
                     help="consecutive samples that share a well (default 4)")
-    sp.add_argument("--elements", type=int, help="rod elements (default: each well's own)")
-    sp.add_argument("--max-cycles", type=int, default=25,
+    sp.add_argument("--elements", type=int_in(3, 500), help="rod elements (default: each well's own)")
+    sp.add_argument("--max-cycles", type=int_in(3, 1000), default=25,
                     help="a sample not periodic after this many cycles is a failure (default 25)")
     sp.add_argument("--no-measurement", action="store_true",
                     help="do not store the measured (sensor-model) card and power curves")
-    sp.add_argument("--shard-size", type=int, default=100, help="samples per shard (default 100)")
+    sp.add_argument("--shard-size", type=int_in(1, 100000), default=100,
+                    help="samples per shard (default 100)")
     sp.add_argument("--quiet", action="store_true", help="no progress bar")
     sp.set_defaults(func=_cmd_generate)
 

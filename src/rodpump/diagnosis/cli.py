@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rodpump.cli import float_in, int_in
 from rodpump.errors import ParameterError
 
 
@@ -534,7 +535,7 @@ def add_commands(sub, well_args) -> None:
                    help="svm (support vector machine, default), gbm (gradient boosting), best "
                    "(both; the higher cross-validated balanced accuracy by well is kept) or cnn "
                    "(power only: a 1-D CNN; training needs PyTorch, rodpump[cnn])")
-    t.add_argument("--epochs", type=int, default=40, help="--kind cnn: training epochs "
+    t.add_argument("--epochs", type=int_in(2, 500), default=40, help="--kind cnn: training epochs "
                    "(default 40)")
     t.add_argument("--states", help="comma-separated states to train on (default: all in "
                    "the set)")
@@ -543,15 +544,15 @@ def add_commands(sub, well_args) -> None:
                    "counterbalanced -> normal, worn pump -> travelling_valve_leak, gas lock -> "
                    "gas_interference; heavy oil, sticking plunger, flowing well left out) or "
                    "FROM=TO,... (TO empty: left out)")
-    t.add_argument("--augment", type=int, default=1, help="field measurements per sample: "
+    t.add_argument("--augment", type=int_in(1, 20), default=1, help="field measurements per sample: "
                    "the set's own plus K-1 more sensor realisations (default 1)")
     t.add_argument("--signals", default="measured", help="measured (the sensor-model "
                    "records of the set, default) or true (the simulator's curves)")
     t.add_argument("--grid", default="quick", help="hyperparameter grid: quick (default) "
                    "or full")
-    t.add_argument("--min-coverage", type=float, default=0.9, help="abstention answers at "
+    t.add_argument("--min-coverage", type=float_in(0, 1), default=0.9, help="abstention answers at "
                    "least this fraction of the out-of-fold samples (default 0.9)")
-    t.add_argument("--seed", type=int, default=0, help="seed of the augmentation")
+    t.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0, help="seed of the augmentation")
     t.add_argument("--extra-data", help="training only: a further labelled set (folder or "
                    ".parquet of samples, e.g. the near-resonant wells of "
                    "scripts/diagnosis_fast_wells.py) added to --data (default: none)")
@@ -618,7 +619,7 @@ def add_commands(sub, well_args) -> None:
                    "(e.g. 50 or '50 Hz')")
     p.add_argument("--stroke", help="stroke length of a card whose position is a fraction "
                    "or percent of the stroke (e.g. '86 in', '3.5 m')")
-    p.add_argument("--spm", type=float, help="strokes per minute (default: the file's SPM "
+    p.add_argument("--spm", type=float_in(0.1, 120), help="strokes per minute (default: the file's SPM "
                    "line, if any): cross-checks the period found in a power curve; a record "
                    "shorter than one cycle at this SPM is refused")
     p.add_argument("--card-kind", default="auto", help="auto (default: a surface card or a "

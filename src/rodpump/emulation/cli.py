@@ -6,6 +6,7 @@ import math
 import sys
 from pathlib import Path
 
+from rodpump.cli import float_in, int_in
 from rodpump.errors import ParameterError
 
 
@@ -56,7 +57,7 @@ def _bench_args(sp):
     sp.add_argument("--drive-mode", default="motor", choices=("motor", "speed"),
                     help="drive machine follows the installation motor's torque (motor) or "
                          "regulates speed (speed); default motor")
-    sp.add_argument("--bandwidth", type=float, default=200.0, metavar="HZ",
+    sp.add_argument("--bandwidth", type=float_in(0.1, 1e5, "Hz", or_inf=True), default=200.0, metavar="HZ",
                     help="current/torque-loop bandwidth of both converters [Hz]: [5, 300] for "
                          "the dq machines, inf = ideal (selects --machine-model lag); "
                          "default 200")
@@ -64,25 +65,25 @@ def _bench_args(sp):
                     help="bench machines: dq (the project's motor model behind vector "
                          "control: speed, torques, voltages, currents simulated; default) or "
                          "lag (first-order torque loops, the reduced model)")
-    sp.add_argument("--observer", type=float, default=None, metavar="HZ",
+    sp.add_argument("--observer", type=float_in(0, None, "Hz"), default=None, metavar="HZ",
                     help="bandwidth of the bench PC's speed observer [Hz] (0 = raw encoder "
                          "speed); default 10 with --noise, else 0")
-    sp.add_argument("--j-hat-factor", type=float, default=1.0,
+    sp.add_argument("--j-hat-factor", type=float_in(0.1, 10), default=1.0,
                     help="estimated / true bench inertia (the bench speed moves this much "
                          "more than the well's); default 1")
-    sp.add_argument("--dt-slow", type=float, default=0.01, help="slow step [s]; default 0.01")
-    sp.add_argument("--dt-fast", type=float, default=1e-4, help="fast step [s]; default 1e-4")
+    sp.add_argument("--dt-slow", type=float_in(1e-5, 0.1, "s"), default=0.01,
+                    help="slow step [s]; default 0.01")
+    sp.add_argument("--dt-fast", type=float_in(1e-6, 0.01, "s"), default=1e-4,
+                    help="fast step [s]; default 1e-4")
     sp.add_argument("--noise", action="store_true",
                     help="realistic measurements: 1000 ppr encoder, 0.05 rad/s and 0.1 Nm noise")
-    sp.add_argument("--seed", type=int, default=0, help="seed of the measurement noise")
+    sp.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0, help="seed of the measurement noise")
 
 
 def _bench_from_args(args):
     from rodpump.emulation.machines import BenchParams
 
     bw = args.bandwidth
-    if bw is None or (isinstance(bw, float) and math.isnan(bw)):
-        raise ParameterError(f"--bandwidth = {bw} must be a number in [0.1, 1e5] Hz or inf")
     kw = dict(strategy=args.strategy, drive_mode=args.drive_mode,
               drive_torque_bandwidth_Hz=bw, load_torque_bandwidth_Hz=bw,
               J_hat_factor=args.j_hat_factor, dt_slow_s=args.dt_slow, dt_fast_s=args.dt_fast,
@@ -114,9 +115,6 @@ def _cmd_bench(args) -> int:
     from rodpump.emulation.plots import write_bench_figures
     from rodpump.io import write_csv, write_json
 
-    if args.duration is not None and not (0.01 <= args.duration <= 3600):
-        raise ParameterError(f"--duration = {args.duration:g} s is outside the allowed range "
-                             f"[0.01, 3600] s")
     bench = _bench_from_args(args)
     p = state_params(args.state, args.preset, args.params, args.set)
     out = _out_dir(args.out)
@@ -158,9 +156,6 @@ def _cmd_compare(args) -> int:
     from rodpump.emulation.emulate import compare_strategies, state_params
     from rodpump.io import atomic_write_text, write_json
 
-    if args.duration is not None and not (0.01 <= args.duration <= 3600):
-        raise ParameterError(f"--duration = {args.duration:g} s is outside the allowed range "
-                             f"[0.01, 3600] s")
     p = state_params(args.state, args.preset, args.params, args.set)
     out = _out_dir(args.out)
     from rodpump.simulator.simulation import simulate
@@ -207,9 +202,6 @@ def _cmd_realtime(args) -> int:
     from rodpump.emulation.runner import run_loop, stderr_status
     from rodpump.io import write_json
 
-    if not (0.01 <= args.duration <= 86400):
-        raise ParameterError(f"--duration = {args.duration:g} s is outside the allowed range "
-                             f"[0.01, 86400] s")
     # options that only mean something together: refused instead of silently ignored
     if args.adapter == "sim" and (args.peer_sim or args.peer):
         raise ParameterError(f"--{'peer-sim' if args.peer_sim else 'peer'} is for --adapter "
@@ -224,12 +216,6 @@ def _cmd_realtime(args) -> int:
         raise ParameterError("--misbehave-after needs --misbehave (the peer behaves otherwise)")
     if args.misbehave_after is None:
         args.misbehave_after = 1.0
-    if not 0.0 <= args.misbehave_after <= 86400:  # also refuses NaN
-        raise ParameterError(f"--misbehave-after = {args.misbehave_after:g} s is outside the "
-                             f"allowed range [0, 86400] s")
-    if not 0 <= args.rt_priority <= 99:
-        raise ParameterError(f"--rt-priority = {args.rt_priority} is outside the allowed range "
-                             f"[0, 99]")
     if args.adapter in ("udp", "modbus") and not args.peer_sim:
         if not args.peer:
             raise ParameterError(f"--peer HOST:PORT is required with --adapter {args.adapter} "
@@ -306,7 +292,8 @@ def add_commands(sub, well_args) -> None:
                                        "measurements; metrics and figures")
     well_args(sp)
     sp.add_argument("--state", default="normal", help=f"working state ({states})")
-    sp.add_argument("--duration", type=float, help="seconds of bench time (default one cycle)")
+    sp.add_argument("--duration", type=float_in(0.01, 3600, "s"),
+                    help="seconds of bench time (default one cycle)")
     sp.add_argument("--out", required=True, help="output folder")
     sp.add_argument("--quiet", action="store_true", help="no progress lines")
     _bench_args(sp)
@@ -317,7 +304,7 @@ def add_commands(sub, well_args) -> None:
                                          "errors, noise and parameter sensitivity")
     well_args(sp)
     sp.add_argument("--state", default="normal", help=f"working state ({states})")
-    sp.add_argument("--duration", type=float, help="seconds per case (default one cycle)")
+    sp.add_argument("--duration", type=float_in(0.01, 3600, "s"), help="seconds per case (default one cycle)")
     sp.add_argument("--out", required=True, help="output folder")
     sp.add_argument("--quiet", action="store_true", help="no progress lines")
     _units_arg(sp)
@@ -335,14 +322,14 @@ def add_commands(sub, well_args) -> None:
                     help="start a simulated bench peer on loopback (--adapter udp|modbus demo)")
     sp.add_argument("--misbehave", choices=("stall", "disconnect", "garbage"),
                     help="make the --peer-sim peer misbehave (fail-safe demonstration)")
-    sp.add_argument("--misbehave-after", type=float, default=None, metavar="S",
+    sp.add_argument("--misbehave-after", type=float_in(0, 86400, "s"), default=None, metavar="S",
                     help="bench time after which the peer misbehaves [s] (with --misbehave); "
                          "default 1")
     sp.add_argument("--state", default="normal", help=f"working state ({states})")
-    sp.add_argument("--duration", type=float, required=True, help="seconds of wall time")
+    sp.add_argument("--duration", type=float_in(0.01, 86400, "s"), required=True, help="seconds of wall time")
     sp.add_argument("--out", metavar="DIR", help="write DIR/realtime.json")
     sp.add_argument("--quiet", action="store_true", help="no status line")
-    sp.add_argument("--rt-priority", type=int, default=50, metavar="N",
+    sp.add_argument("--rt-priority", type=int_in(0, 99), default=50, metavar="N",
                     help="run the loop under SCHED_FIFO priority N (1-99; Linux, needs "
                          "CAP_SYS_NICE, else normal scheduling and a note); 0 = normal "
                          "scheduling; default 50")

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rodpump.cli import float_in, int_in
 from rodpump.errors import ParameterError
 
 SEED_TABLE_10 = {"energy_rated_flux_J": 65078.0, "energy_optimal_trajectory_J": 64123.0,
@@ -83,12 +84,6 @@ def _log(args):
         lambda s: print(s, file=sys.stderr, flush=True))
 
 
-def _price(args) -> float:
-    from rodpump.errors import check_range
-
-    return check_range("--price-per-kWh", args.price_per_kWh, 0.0, 100.0)
-
-
 def _params(args):
     from rodpump.config import resolve_params
 
@@ -99,21 +94,18 @@ def _params(args):
 def _cmd_optimize_flux(args) -> int:
     from rodpump.energy.flux import cycle_load_from_result, optimize_flux_for_load, produced_volume_m3
     from rodpump.energy.losses import DriveLimits
-    from rodpump.errors import check_range
     from rodpump.io import write_csv, write_json
     from rodpump.simulator.simulation import simulate
 
     p = _params(args)
-    T_phi = check_range("--T-phi", args.T_phi, 0.0, 10.0, unit="s")
+    T_phi = args.T_phi
     from rodpump.simulator.supply import FLUX_FILTER_MIN_S
 
     if 0.0 < T_phi < FLUX_FILTER_MIN_S:
         raise ParameterError(f"--T-phi = {T_phi:g} s is outside the allowed range: 0 (no filter) "
                              f"or [{FLUX_FILTER_MIN_S:g}, 10] s")
-    n_steps = int(check_range("--steps", args.steps, 20, 5000))
-    n_levels = int(check_range("--levels", args.levels, 3, 400))
-    frac = check_range("--min-flux", args.min_flux, 0.05, 1.0)
-    price = _price(args)
+    n_steps, n_levels, frac = args.steps, args.levels, args.min_flux
+    price = args.price_per_kWh
     out = _outdir(args.out)
     log = _log(args)
     if args.drive == "vector":
@@ -369,9 +361,7 @@ def _cmd_flux_map(args) -> int:
 
     p = _params(args)
     mp = p.motor
-    frac = check_range("--min-flux", args.min_flux, 0.05, 1.0)
-    nt = int(check_range("--torques", args.torques, 2, 2000))
-    nw = int(check_range("--speeds", args.speeds, 2, 2000))
+    frac, nt, nw = args.min_flux, args.torques, args.speeds
     lim = DriveLimits.for_motor(mp, min_flux_fraction=frac)
     w_base = 2 * math.pi * mp.rated_frequency_Hz / mp.pole_pairs
     un = _units(args)
@@ -385,7 +375,7 @@ def _cmd_flux_map(args) -> int:
 
         t_hi = 1.5 * float(rated_point(mp).torque_Nm)
     t_hi = check_range("--max-torque", t_hi, 1e-3, 1e6, unit="Nm")
-    w_lo = check_range("--min-speed", args.min_speed, 0.01, 1.0)
+    w_lo = args.min_speed
     out = _outdir(args.out)
     T = np.linspace(t_hi / nt, t_hi, nt)
     W = np.linspace(w_lo, 1.0, nw) * w_base
@@ -478,7 +468,7 @@ def _cmd_counterbalance(args) -> int:
     from rodpump.units import parse_quantity
 
     p = _params(args)
-    price = _price(args)
+    price = args.price_per_kWh
     given = [a for a in ("cbe", "max_moment") if getattr(args, a) is not None]
     if len(given) > 1:
         raise ParameterError("--cbe and --max-moment both given: give at most one (each sets "
@@ -671,7 +661,7 @@ def _cmd_speed_profile(args) -> int:
     for k in ks:
         if not 0.0 < k <= 0.5:
             raise ParameterError(f"--variations: {k:g} is outside the allowed range (0, 0.5]")
-    price = _price(args)
+    price = args.price_per_kWh
     out = _outdir(args.out)
     st = speed_profile_study(p, ks, shape=args.shape, direction=args.direction,
                              rebalance=args.rebalance, progress=_log(args))
@@ -733,7 +723,6 @@ def _cmd_speed_profile(args) -> int:
 def _cmd_advise(args) -> int:
     from rodpump.config import params_to_toml
     from rodpump.energy.advise import advise
-    from rodpump.errors import check_range
     from rodpump.io import atomic_open, atomic_write_text, write_json
     from rodpump.units import parse_quantity, table_in, to_field
 
@@ -744,10 +733,10 @@ def _cmd_advise(args) -> int:
         # the state fixes the reservoir (an inflow-limited state: its inflow) of the well as
         # it runs today; the levers then change the speed etc. of that well
         p = apply_states(p, args.state)
-    price = _price(args)
+    price = args.price_per_kWh
     rating = None if args.gearbox_rating is None else \
         parse_quantity(args.gearbox_rating, "--gearbox-rating", "Nm")
-    tol = check_range("--tolerance", args.tolerance, 0.0, 20.0, unit="%") / 100.0
+    tol = args.tolerance / 100.0
     levers = None if args.levers is None else [x.strip() for x in args.levers.split(",")
                                                 if x.strip()]
     if levers == []:
@@ -838,7 +827,7 @@ def add_commands(sub, well_args) -> None:
         sp.set_defaults(out_folder="out")
         sp.add_argument("--plot", action="store_true", help="also write PNG figures")
         sp.add_argument("--quiet", action="store_true", help="no progress lines")
-        sp.add_argument("--price-per-kWh", type=float, default=0.10,
+        sp.add_argument("--price-per-kWh", type=float_in(0, 100), default=0.10,
                         help="electricity price per kWh for the cost per m3 (default 0.10)")
         sp.add_argument("--units", choices=("si", "field"), default="si",
                         help="units of the console, the CSV tables' columns and the figures: "
@@ -849,15 +838,15 @@ def add_commands(sub, well_args) -> None:
                          help="motor flux over the stroke on a vector drive: rated flux vs a "
                               "single-level search vs the optimal trajectory (energy, kWh/m3)")
     common(sp)
-    sp.add_argument("--T-phi", type=float, default=0.1,
+    sp.add_argument("--T-phi", type=float_in(0, 10, "s"), default=0.1,
                     help="flux-reference low-pass time constant T_phi [s] (default 0.1)")
-    sp.add_argument("--steps", type=int, default=240, help="time steps per cycle (default 240)")
-    sp.add_argument("--levels", type=int, default=60,
+    sp.add_argument("--steps", type=int_in(20, 5000), default=240, help="time steps per cycle (default 240)")
+    sp.add_argument("--levels", type=int_in(3, 400), default=60,
                     help="flux-current levels of the DP grid (default 60)")
     sp.add_argument("--drive", choices=("vector", "as-is"), default="vector",
                     help="simulate the load on the vector-controlled drive at rated flux "
                          "(default) or on the well's own supply")
-    sp.add_argument("--min-flux", type=float, default=0.3,
+    sp.add_argument("--min-flux", type=float_in(0.05, 1), default=0.3,
                     help="minimum flux current as a fraction of rated (default 0.3)")
     sp.add_argument("--no-kernel", dest="kernel", action="store_false",
                     help="do not run the single-level and the optimal trajectories in the "
@@ -869,15 +858,15 @@ def add_commands(sub, well_args) -> None:
                          help="optimal rotor flux over torque and speed for the well's motor, "
                               "and where reducing the flux pays")
     common(sp)
-    sp.add_argument("--torques", type=int, default=60, help="torque points (default 60)")
-    sp.add_argument("--speeds", type=int, default=40, help="speed points (default 40)")
+    sp.add_argument("--torques", type=int_in(2, 2000), default=60, help="torque points (default 60)")
+    sp.add_argument("--speeds", type=int_in(2, 2000), default=40, help="speed points (default 40)")
     sp.add_argument("--max-torque", default=None,
                     help="largest motor torque, e.g. 300 (Nm) or '220 ft-lb' (default 1.5 x "
                          "rated torque)")
-    sp.add_argument("--min-speed", type=float, default=0.1,
+    sp.add_argument("--min-speed", type=float_in(0.01, 1), default=0.1,
                     help="lowest speed as a fraction of the base (synchronous) speed "
                          "(default 0.1)")
-    sp.add_argument("--min-flux", type=float, default=0.3,
+    sp.add_argument("--min-flux", type=float_in(0.05, 1), default=0.3,
                     help="minimum flux current as a fraction of rated (default 0.3)")
     sp.set_defaults(func=_cmd_flux_map)
 
@@ -887,13 +876,13 @@ def add_commands(sub, well_args) -> None:
     common(sp)
     sp.add_argument("--criterion", choices=("energy", "rms_current", "peak_torque"),
                     default="energy", help="what the recommendation minimises (default energy)")
-    sp.add_argument("--points", type=int, default=9, help="radii in the sweep (default 9)")
-    sp.add_argument("--min-saving", type=float, default=1.0,
+    sp.add_argument("--points", type=int_in(3, 101), default=9, help="radii in the sweep (default 9)")
+    sp.add_argument("--min-saving", type=float_in(0, 50, "%"), default=1.0,
                     help="below this saving [%%] the counterweight is not worth moving, unless "
                          "the move lowers the peak torque by 5 %% (default 1)")
     sp.add_argument("--gearbox-rating", default=None,
                     help="peak-torque guard, e.g. '456 kin-lb' (default: today's peak torque)")
-    sp.add_argument("--span", type=float, default=0.35,
+    sp.add_argument("--span", type=float_in(0.01, 0.9), default=0.35,
                     help="sweep +-span around the Gibbs estimate, relative (default 0.35)")
     sp.add_argument("--radii", help="explicit radii, e.g. 1.0,1.1,1.2 or '40 in,45 in,50 in'")
     sp.add_argument("--cbe", help="present counterbalance effect at the polished rod, e.g. "
@@ -911,7 +900,7 @@ def add_commands(sub, well_args) -> None:
                          "(default 0.1,0.2,0.3)")
     sp.add_argument("--shape", choices=("sine", "square", "bottom", "reversals"),
                     default="sine", help="profile shape (default sine; docs/energy.md)")
-    sp.add_argument("--direction", type=int, choices=(1, -1), default=1,
+    sp.add_argument("--direction", type=int_in(-1, 1), choices=(1, -1), default=1,
                     help="+1: slower upstroke / bottom / reversals, -1: the opposite "
                          "(default +1)")
     sp.add_argument("--rebalance", action="store_true",
@@ -929,12 +918,12 @@ def add_commands(sub, well_args) -> None:
     sp.add_argument("--objective", choices=("held", "max"), default="held",
                     help="held: least energy per volume at today's production (default); "
                          "max: most production, then least energy")
-    sp.add_argument("--tolerance", type=float, default=2.0,
+    sp.add_argument("--tolerance", type=float_in(0, 20, "%"), default=2.0,
                     help="production loss allowed at held production [%%] (default 2)")
     sp.add_argument("--gearbox-rating", default=None,
                     help="gear reducer rating, e.g. '320 kin-lb' or '36 kNm' (default: "
                          "today's peak torque is the limit)")
-    sp.add_argument("--min-saving", type=float, default=1.0,
+    sp.add_argument("--min-saving", type=float_in(0, 50, "%"), default=1.0,
                     help="below this saving [%%] a lever is not worth it (default 1)")
     sp.add_argument("--levers", default=None,
                     help="comma list of spm,pump-off,stroke,counterweight,drive,flux,"

@@ -8,6 +8,7 @@ import os
 import sys
 import time
 
+from rodpump.cli import float_in, int_in
 from rodpump.errors import ParameterError
 
 DEFAULT_DB = "fleet.sqlite"
@@ -181,15 +182,11 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_watch(args) -> int:
-    from rodpump.errors import check_int, check_range
     from rodpump.fleet.alarms import evaluate_alarms, wells_to_look_at
     from rodpump.fleet.analyze import analyze_pending
     from rodpump.fleet.ingest import ingest
     from rodpump.fleet.store import open_store
 
-    check_range("--interval", args.interval, 0.1, 86400.0, unit="s")
-    if args.cycles is not None:
-        check_int("--cycles", args.cycles, 1, 10**9)
     st = open_store(args.db)
     print(f"watching {', '.join(args.paths)} every {args.interval:g} s (Ctrl-C stops)",
           flush=True)
@@ -213,19 +210,6 @@ def _cmd_watch(args) -> int:
     return 0
 
 
-def _whole_number(allowed: str):
-    """An argparse ``type`` for a count: text that is no whole number is refused with the
-    allowed range (``'x' is not a whole number (allowed 1 to 1000)``)."""
-    def whole_number(text):
-        try:
-            return int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{text!r} is not a whole number (allowed {allowed})") from None
-
-    return whole_number
-
-
 def add_commands(sub, well_args) -> None:
     """Register ``rodpump fleet ...``."""
     fp = sub.add_parser("fleet", help="fleet surveillance: store, ingest, analysis on arrival, "
@@ -241,7 +225,7 @@ def add_commands(sub, well_args) -> None:
         sp.add_argument("--db", default=argparse.SUPPRESS, help=db_help)
 
     def workers(sp):
-        sp.add_argument("--workers", type=int, default=0,
+        sp.add_argument("--workers", type=int_in(0, 256), default=0,
                         help="read files in N processes and analyse on a local Dask cluster "
                              "of N processes (default 0: in this process)")
         sp.add_argument("--scheduler", default=None,
@@ -278,7 +262,7 @@ def add_commands(sub, well_args) -> None:
     sp = fsub.add_parser("analyze", help="analyse every stored measurement not yet analysed")
     db(sp)
     workers(sp)
-    sp.add_argument("--batch-size", type=int, default=2000,
+    sp.add_argument("--batch-size", type=int_in(1, 100000), default=2000,
                     help="measurements analysed and stored per transaction (default 2000)")
     sp.add_argument("--no-pump-card", action="store_true",
                     help="diagnosis and loads only (no wave-equation pump card)")
@@ -287,19 +271,19 @@ def add_commands(sub, well_args) -> None:
 
     sp = fsub.add_parser("alarms", help="evaluate the alarm rules; list the wells to look at")
     db(sp)
-    sp.add_argument("--n-cards", type=int, default=3,
+    sp.add_argument("--n-cards", type=int_in(1, 1000), default=3,
                     help="consecutive cards to raise or clear a set-point alarm (fillage, "
                          "torque, rod stress; default 3)")
-    sp.add_argument("--persist-k", type=_whole_number("1 to --persist-m"), default=2,
+    sp.add_argument("--persist-k", type=int_in(1, 1000), default=2,
                     help="card_changed / state_changed raise when the change is on K of the "
                          "last M cards (default K = 2)")
-    sp.add_argument("--persist-m", type=_whole_number("1 to 1000"), default=3,
+    sp.add_argument("--persist-m", type=int_in(1, 1000), default=3,
                     help="... of the last M cards, and clear after M cards without it "
                          "(default M = 3)")
-    sp.add_argument("--fillage-set-point", type=float, default=0.7,
+    sp.add_argument("--fillage-set-point", type=float_in(0, 1), default=0.7,
                     help="pump fillage below which fillage_low is raised (cleared 0.1 above "
                          "it; default 0.7)")
-    sp.add_argument("--card-missing-h", type=float, default=12.0,
+    sp.add_argument("--card-missing-h", type=float_in(0.01, 1e5, "h"), default=12.0,
                     help="hours without a card that raise card_missing (default 12)")
     sp.add_argument("--json", action="store_true", help="machine-readable output")
     units(sp)
@@ -314,13 +298,14 @@ def add_commands(sub, well_args) -> None:
     sp = fsub.add_parser("emulate", help="write the card stream of an emulated fleet")
     sp.add_argument("--out", required=True, help="output folder (new, empty or an earlier "
                     "result of rodpump; docs/security.md)")
-    sp.add_argument("--wells", type=int, default=20, help="wells of the fleet (default 20)")
-    sp.add_argument("--days", type=float, default=30.0, help="days of operation (default 30)")
-    sp.add_argument("--cards-per-day", type=int, default=4,
+    sp.add_argument("--wells", type=int_in(1, 100000), default=20, help="wells of the fleet (default 20)")
+    sp.add_argument("--days", type=float_in(0, 3650, "d", lo_open=True), default=30.0,
+                    help="days of operation (default 30)")
+    sp.add_argument("--cards-per-day", type=int_in(1, 1440), default=4,
                     help="cards each well sends a day (default 4)")
-    sp.add_argument("--fault-share", type=float, default=0.5,
+    sp.add_argument("--fault-share", type=float_in(0, 1), default=0.5,
                     help="share of the wells that develop a fault, 0-1 (default 0.5)")
-    sp.add_argument("--seed", type=int, default=0, help="seed of the wells and their faults "
+    sp.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0, help="seed of the wells and their faults "
                                                         "(default 0)")
     sp.add_argument("--quiet", action="store_true", help="no progress bar")
     sp.set_defaults(func=_cmd_emulate, out_folder="out")
@@ -328,7 +313,7 @@ def add_commands(sub, well_args) -> None:
     sp = fsub.add_parser("score", help="alarms against an emulated fleet's truth.json")
     db(sp)
     sp.add_argument("--truth", required=True, help="the truth.json of rodpump fleet emulate")
-    sp.add_argument("--max-delay", type=float, default=1.0,
+    sp.add_argument("--max-delay", type=float_in(0, 3650, "d"), default=1.0,
                     help="a fault counts as detected when alarmed within this many days of "
                          "its onset (default 1)")
     sp.add_argument("--json", action="store_true", help="machine-readable output")
@@ -347,7 +332,7 @@ def add_commands(sub, well_args) -> None:
                                                               "patterns) to scan")
     sp.add_argument("--well", default=None, help="the well of every file (default: from the "
                                                  "file's metadata, name or folder)")
-    sp.add_argument("--interval", type=float, default=30.0, help="seconds between scans")
-    sp.add_argument("--cycles", type=int, default=None, help="stop after N scans")
+    sp.add_argument("--interval", type=float_in(0.1, 86400, "s"), default=30.0, help="seconds between scans")
+    sp.add_argument("--cycles", type=int_in(1, 10**9), default=None, help="stop after N scans")
     sp.set_defaults(func=_cmd_watch)
 
