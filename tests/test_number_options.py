@@ -131,3 +131,22 @@ def test_unbounded_sides_and_large_integers_in_the_range():
     with pytest.raises(ParameterError, match=r"\[0, 9223372036854775807\]$"):
         check_int("seed", -1, 0, 2**63 - 1)
     assert check_int("seed", 2**63 - 1, 0, 2**63 - 1) == 2**63 - 1
+
+
+def test_library_inputs_of_the_wrong_type_name_the_range():
+    from rodpump.emulation.machines import BenchParams
+    from rodpump.states import parse_state_spec
+    from rodpump.states.measurement import CardSensor
+
+    with pytest.raises(ParameterError, match=r"^state gas_interference severity = 'abc' is not "
+                                             r"a number in the allowed range \[0\.05, 0\.8\]"):
+        parse_state_spec("gas_interference:abc")
+    with pytest.raises(ParameterError, match=r"^n_samples = 'abc' is not an integer in the "
+                                             r"allowed range \[16, 100000\]$"):
+        CardSensor(n_samples="abc").validate()
+    with pytest.raises(ParameterError, match=r"^load_spikes = 2\.5 is not an integer in the "
+                                             r"allowed range \[0, 20\]$"):
+        CardSensor(load_spikes=2.5).validate()
+    with pytest.raises(ParameterError, match=r"^bench\.drive_torque_bandwidth_Hz = None is not a "
+                                             r"number in the allowed range \[0\.1, 100000\] Hz"):
+        BenchParams(drive_torque_bandwidth_Hz=None)

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from rodpump.errors import ParameterError, check_range
+from rodpump.errors import ParameterError, allowed_range, check_range, not_in_range
 from rodpump.simulator.motor import MotorParams, rated_point
 
 __all__ = ["BenchParams", "machine_4ama80b4", "DRIVE_MODES", "STRATEGIES", "MACHINE_MODELS",
@@ -161,7 +161,8 @@ class BenchParams:
             try:
                 fv = float(v)
             except (TypeError, ValueError):
-                raise ParameterError(f"bench.{n} = {v!r} is not a number") from None
+                raise not_in_range(f"bench.{n}", v, "a number",
+                                   allowed_range(0.1, 1e5, unit="Hz (or inf)")) from None
             if fv != math.inf:
                 fv = check_range(f"bench.{n}", fv, 0.1, 1e5, unit="Hz (or inf)")
             s(n, fv)

@@ -55,7 +55,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rodpump.errors import ParameterError, check_range
+from rodpump.errors import ParameterError, check_int, check_range
 
 #: standard load-cell ratings [N] (25-100 klb)
 LOAD_CELL_FS_N = tuple(k * 4448.2216152605 for k in (10, 15, 20, 25, 30, 40, 50, 60, 75, 100))
@@ -149,9 +149,7 @@ class CardSensor:
 
     def validate(self):
         if self.n_samples is not None:
-            if isinstance(self.n_samples, bool) or not float(self.n_samples).is_integer():
-                raise ParameterError(f"n_samples = {self.n_samples!r} is not an integer")
-            check_range("n_samples", self.n_samples, 16, 100000)
+            check_int("n_samples", self.n_samples, 16, 100000)
         if self.position_source is not None and self.position_source not in POSITION_SOURCES:
             raise ParameterError(f"position_source = {self.position_source!r} must be one of "
                                  f"{', '.join(POSITION_SOURCES)}")
@@ -168,9 +166,7 @@ class CardSensor:
         if self.load_bits is not None:
             check_range("load_bits", self.load_bits, 6, 24)
         if self.load_spikes is not None:
-            if isinstance(self.load_spikes, bool) or not float(self.load_spikes).is_integer():
-                raise ParameterError(f"load_spikes = {self.load_spikes!r} is not an integer")
-            check_range("load_spikes", self.load_spikes, 0, 20)
+            check_int("load_spikes", self.load_spikes, 0, 20)
 
 
 @dataclass(frozen=True)

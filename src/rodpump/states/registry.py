@@ -20,7 +20,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from rodpump.errors import ParameterError
+from rodpump.errors import ParameterError, allowed_range, not_in_range
 from rodpump.simulator.pump import P_ATM
 from rodpump.simulator.rod_string import couette_damping_factor
 from rodpump.simulator.well import WellParams
@@ -591,7 +591,9 @@ def parse_state_spec(spec) -> StateSpec:
             try:
                 v = float(sev)
             except (TypeError, ValueError):
-                raise ParameterError(f"state {name} severity = {sev!r} is not a number") from None
+                raise not_in_range(f"state {name} severity", sev, "a number",
+                                   f"{allowed_range(st.severity_min, st.severity_max)} "
+                                   f"({st.severity_unit})") from None
             if not math.isfinite(v) or not st.severity_min <= v <= st.severity_max:
                 raise ParameterError(
                     f"state {name} severity = {v:g} is outside the allowed range "
