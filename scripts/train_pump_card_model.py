@@ -5,13 +5,16 @@
         [--report docs/analysis/pump-card-model.json] [--test-fraction 0.25] [--seed 0]
 
 DATASET_DIR is a ``rodpump.dataset`` folder; the shipped model is trained on the
-training set of the built-in models,
+training set of the built-in models (11790 samples of 3000 wells),
 
-    rodpump dataset generate --n 8000 --seed 9 --per-well 4 --out DATASET_DIR
+    rodpump dataset generate --n 12000 --seed 9 --states STATES --out DATASET_DIR
     python scripts/train_pump_card_model.py --data DATASET_DIR --min-coverage 0.95
 
-(every state of rodpump.states on the random well population, 4 samples a well, the field
-measurement model on; its wells split 75 / 25 % into training and held-out wells here).
+with STATES the twelve card states (normal, gas interference, fluid pound, the three valve
+leaks, hitting top and bottom, rod parting, tubing leak, heavy oil, flowing well) twice,
+double_valve_leak once more and the six others once (every state of rodpump.states on the
+random well population, 4 samples a well, the field measurement model on; its wells split
+75 / 25 % into training and held-out wells here).
 Nothing here is new machine learning: it is
 rodpump.diagnosis's card pipeline (its features and ``fit_model``: SVM with
 hyperparameters chosen by cross-validation grouped by well, abstention threshold from
