@@ -30,7 +30,9 @@ _FLAGS = {"data": "--data", "out": "--out", "source": "--source", "kind": "--kin
           "states": "--states", "augment": "--augment", "signals": "--signals",
           "grid": "--grid", "min_coverage": "--min-coverage", "epochs": "--epochs",
           "merge_states": "--merge-states", "extra_data": "--extra-data",
-          "models": "--models", "weights": "--weights"}
+          "models": "--models", "weights": "--weights", "field_cards": "--field-cards",
+          "labels": "--labels", "label_map": "--label-map", "field_weight": "--field-weight",
+          "cv": "--cv"}
 _FLAG_RE = re.compile(r"(?<![\w-])(" + "|".join(sorted(_FLAGS, key=len, reverse=True))
                       + r")(?= =| >|:| \(in|\)|$)")
 
@@ -65,13 +67,22 @@ def _cmd_train(args) -> int:
                   augment=args.augment, signals=args.signals, grid=args.grid,
                   min_coverage=args.min_coverage, seed=args.seed, log=log, epochs=args.epochs,
                   merge_states=args.merge_states, extra_data=args.extra_data,
-                  trust_pickle=args.trust_pickle)
+                  trust_pickle=args.trust_pickle, field_cards=args.field_cards,
+                  labels=args.labels, label_map=args.label_map,
+                  field_weight=args.field_weight)
     except ParameterError as e:
         raise _with_flags(e) from None
     md = m.metadata
     print(f"{m.source} {m.kind}: CV balanced accuracy by well {md['cv_balanced_accuracy']:.3f}, "
           f"abstention threshold {md['abstention']['threshold']:.2f} (coverage "
           f"{md['abstention']['coverage']:.2f}); wrote {args.out}")
+    if md.get("field_cards"):
+        fc = md["field_cards"]
+        print(f"trained on {md['trained_on']}: {fc['n_cards']} field cards of {fc['source']} "
+              f"(sha256 {fc['sha256'][:12]}), {fc['n_refused']} refused"
+              + (f"; simulated set {md['training_set']}" if md.get("training_set") else "")
+              + "; score it on field cards by `diagnose evaluate --field-cards ... --cv K`, "
+              "not on its own cards")
     return 0
 
 
@@ -89,11 +100,19 @@ def _load_model(path, source, trust_pickle=False):
 
 def _cmd_evaluate(args) -> int:
     from rodpump.diagnosis import data as D
-    from rodpump.diagnosis.evaluate import confusion_png, evaluate_model, seed_table8_side_by_side
+    from rodpump.diagnosis.evaluate import evaluate_model, seed_table8_side_by_side
     from rodpump.diagnosis.training import inputs_checked, select_states
-    from rodpump.io import write_json
 
     trust = getattr(args, "trust_pickle", False)
+    if getattr(args, "field_cards", None) is not None:
+        try:
+            return _evaluate_field_cards(args, trust)
+        except ParameterError as e:
+            raise _with_flags(e) from None
+    if args.data is None:
+        raise ParameterError("--data: give a labelled set (or --field-cards PATH)")
+    if getattr(args, "cv", None) is not None:
+        raise ParameterError("--cv cross-validates on field cards: give --field-cards PATH")
     m = _load_model(args.model, args.source, trust)
     if args.signals not in ("measured", "true"):
         raise ParameterError(f"--signals = {args.signals!r} is not one of measured, true")
@@ -121,14 +140,62 @@ def _cmd_evaluate(args) -> int:
     res["signals"] = args.signals
     res["table8"] = seed_table8_side_by_side(res)
     res["data"] = str(args.data)
-    out = Path(args.out)
+    _write_metrics(args.out, res, f"{m.source} {m.kind} on {args.data}")
+    return 0
+
+
+def _evaluate_field_cards(args, trust) -> int:
+    """``evaluate --field-cards PATH``: ``--cv K`` cross-validated training on the cards
+    (plus ``--data``), else the ``--model`` scored on them."""
+    from rodpump.diagnosis.evaluate import evaluate_model
+    from rodpump.diagnosis.field_cards import cross_validate, read_field_cards
+
+    def log(s):
+        print(s, file=sys.stderr, flush=True)
+
+    if args.cv is None:
+        m = _load_model(args.model, args.source or "card", trust)
+        if m.source != "card":
+            raise ParameterError(f"--model = {args.model!r} diagnoses from {m.source}; field "
+                                 "cards need a card model")
+        states = args.states or ",".join(m.classes)
+        fc = read_field_cards(args.field_cards, args.labels, args.label_map, states,
+                              min_per_state=1, log=log)
+        res = evaluate_model(m, fc.X, fc.y)
+        res["field_cards"] = fc.summary()
+        res["model_name"] = str(args.model or "builtin:card")
+        title = f"{res['model_name']} on {Path(args.field_cards).name}"
+    else:
+        if args.model is not None:
+            raise ParameterError("--model: --cv trains its own model on each fold (give "
+                                 "--data to train beside a simulated set); drop --model")
+        fc = read_field_cards(args.field_cards, args.labels, args.label_map, args.states,
+                              log=log)       # cross_validate refuses fewer than K a state
+        res = cross_validate(fc, args.cv, data=args.data, states=args.states,
+                             field_weight=args.field_weight, seed=args.seed,
+                             min_coverage=args.min_coverage, signals=args.signals,
+                             log=log, trust_pickle=trust)
+        title = (f"{args.cv}-fold CV on {Path(args.field_cards).name}"
+                 + (f" + {Path(args.data).name}" if args.data else ""))
+    _write_metrics(args.out, res, title)
+    return 0
+
+
+def _write_metrics(out_arg, res, title) -> None:
+    """``evaluate``'s output: metrics.json, confusion.png and the summary lines."""
+    from rodpump.diagnosis.evaluate import confusion_png
+    from rodpump.io import write_json
+
+    out = Path(out_arg)
     try:
         out.mkdir(parents=True, exist_ok=True)
         write_json(out / "metrics.json", res)
-        confusion_png(res, out / "confusion.png", f"{m.source} {m.kind} on {args.data}")
+        confusion_png(res, out / "confusion.png", title)
     except OSError as e:
-        raise ParameterError(f"--out = {args.out!r}: cannot write there ({e.strerror or e})") \
+        raise ParameterError(f"--out = {out_arg!r}: cannot write there ({e.strerror or e})") \
             from None
+    if res.get("cv"):
+        print(f"{title}: cross-validated (every card scored by a model that never saw it)")
     print(f"accuracy {res['accuracy']:.3f}  macro recall {res['macro_recall']:.3f}  coverage "
           f"{res['coverage']:.2f}  on {res['n']} samples; wrote {out / 'metrics.json'}, "
           f"{out / 'confusion.png'}")
@@ -137,7 +204,6 @@ def _cmd_evaluate(args) -> int:
             p = res["precision"][c]
             print(f"  {c:24s} recall {r:.3f}  precision "
                   f"{'-' if p is None else format(p, '.3f')}  n={res['support'][c]}")
-    return 0
 
 
 def _plot(path, rec, d, X):
@@ -448,6 +514,10 @@ def _report(args, f, record, label, rec, d, X, src, rows) -> None:
         if d.model:
             print(f"  model: {d.model['name']} ({d.model['kind']}, {d.model['n_states']} "
                   f"states)")
+            fcs = d.model.get("field_cards")
+            if fcs:
+                print(f"  trained on: {d.model.get('trained_on')} ({fcs['n_cards']} labelled "
+                      f"field cards of {fcs['source']}, sha256 {str(fcs['sha256'])[:12]})")
         feats = "  ".join(f"{k}={v:.3g}" for k, v in list(d.features.items())[:7])
         print(f"  features: {feats}")
         if guessed:
@@ -523,12 +593,25 @@ def _write_summary(path, rows) -> None:
                              f"({e.strerror or e})") from None
 
 
+def _field_card_args(p) -> None:
+    p.add_argument("--field-cards", metavar="PATH", help="your labelled field cards (card "
+                   "models): a folder of card files that `diagnose predict` reads, with "
+                   "--labels, or an sktime .ts file (positions m, loads kN, a label a card); "
+                   "docs/diagnosis.md 'Training on your own labelled cards'")
+    p.add_argument("--labels", metavar="CSV", help="--field-cards folder: CSV with columns "
+                   "file,state (default: PATH/labels.csv)")
+    p.add_argument("--label-map", help="the cards' labels as states: FIELD_LABELS (the "
+                   "public field set's 12 names) or LABEL=state,... (default: the labels are "
+                   "state names)")
+
+
 def add_commands(sub, well_args) -> None:
     sp = sub.add_parser("diagnose", help="fault diagnosis from power curves and cards")
     dsub = sp.add_subparsers(dest="diagnose_cmd", required=True)
 
     t = dsub.add_parser("train", help="train a diagnosis model on a labelled set")
-    t.add_argument("--data", required=True, help="dataset directory (rodpump dataset generate)")
+    t.add_argument("--data", help="dataset directory (rodpump dataset generate); optional "
+                   "with --field-cards (then: field cards only)")
     t.add_argument("--out", required=True, help="model file (.json.gz compact, .joblib full)")
     t.add_argument("--source", default="power", help="power (default) or card")
     t.add_argument("--kind", default="svm",
@@ -559,6 +642,11 @@ def add_commands(sub, well_args) -> None:
     t.add_argument("--trust-pickle", action="store_true", help="also read --data / --extra-data files that "
                    "are pickles (.joblib/.pkl): reading a pickle runs any code it holds, so "
                    "they are refused unless you made the file yourself")
+    _field_card_args(t)
+    t.add_argument("--field-weight", type=float, help="--field-cards with --data: sample "
+                   "weight of every field card (default: per state, its simulated samples "
+                   "over its field cards, so a state's field cards weigh as much as its "
+                   "simulated samples)")
     t.set_defaults(func=_cmd_train)
 
     c = dsub.add_parser("combine", help="one model file averaging the probabilities of "
@@ -576,7 +664,8 @@ def add_commands(sub, well_args) -> None:
     e.add_argument("--model", help="model file, or a built-in model: builtin:power (the "
                    "nine common pump states), builtin:power-all (all 18 states), builtin:card "
                    "(default: the built-in model of --source)")
-    e.add_argument("--data", required=True, help="labelled dataset directory")
+    e.add_argument("--data", help="labelled dataset directory (with --field-cards --cv: "
+                   "a simulated set each fold also trains on)")
     e.add_argument("--source", help="power or card (with the built-in model)")
     e.add_argument("--states", help="comma-separated states to evaluate on (default: those "
                    "of the set that the model knows)")
@@ -586,6 +675,16 @@ def add_commands(sub, well_args) -> None:
     e.add_argument("--trust-pickle", action="store_true", help="also read --model / --data files that "
                    "are pickles (.joblib/.pkl): reading a pickle runs any code it holds, so "
                    "they are refused unless you made the file yourself")
+    _field_card_args(e)
+    e.add_argument("--cv", type=int, help="with --field-cards: K-fold stratified "
+                   "cross-validation on the field cards (each fold trains on the other folds' "
+                   "cards, plus --data, and scores its own); without --cv, --model is scored "
+                   "on the cards")
+    e.add_argument("--field-weight", type=float, help="--cv with --data: sample weight of "
+                   "every field card (default as train's)")
+    e.add_argument("--min-coverage", type=float, default=0.9, help="--cv: abstention "
+                   "answers at least this fraction (default 0.9)")
+    e.add_argument("--seed", type=int, default=0, help="--cv: seed of the folds")
     e.set_defaults(func=_cmd_evaluate, out_folder="out")
 
     p = dsub.add_parser("predict", help="diagnose measured power curves or dynamometer "

@@ -330,7 +330,8 @@ def choose_threshold(P, y, classes, target_precision=0.97, min_coverage=0.0):
 
 def fit_model(X, y, well, source="power", kind="svm", groups=None, *, cv_folds=4,
               grid=None, target_precision=0.97, min_coverage=0.0, manifest=None,
-              progress=None, n_jobs=1, cnn_options=None) -> DiagnosticModel:
+              progress=None, n_jobs=1, cnn_options=None,
+              sample_weight=None) -> DiagnosticModel:
     """Fit a model with hyperparameters chosen by cross-validation grouped by well.
 
     Parameters
@@ -347,6 +348,10 @@ def fit_model(X, y, well, source="power", kind="svm", groups=None, *, cv_folds=4
         Hyperparameter grid (``{"C": [...], "gamma": [...]}`` or ``{"learning_rate": [...]}``).
     target_precision, min_coverage : float
         Abstention (see :func:`choose_threshold`), on out-of-fold probabilities by well.
+    sample_weight : array, optional
+        Weight of each sample in the fits (e.g. a user's field cards beside a simulated
+        set, :mod:`rodpump.diagnosis.field_cards`); the CV scores and the threshold count
+        every sample once.
     """
     from sklearn.model_selection import GridSearchCV, GroupKFold, cross_val_predict
 
@@ -363,9 +368,13 @@ def fit_model(X, y, well, source="power", kind="svm", groups=None, *, cv_folds=4
     classes, counts = np.unique(y, return_counts=True)
     if len(classes) < 2:
         raise ParameterError(f"training set has {len(classes)} state; at least 2 are needed")
+    fw = {} if sample_weight is None else {"clf__sample_weight": np.asarray(sample_weight,
+                                                                              float)}
     if kind == "cnn":
         if source != "power":
             raise ParameterError("--kind cnn diagnoses from power curves only (--source power)")
+        if fw:
+            raise ParameterError("sample weights are not supported by --kind cnn")
         return _fit_cnn_model(X, y, well, groups, target_precision, min_coverage, manifest,
                               progress, cnn_options)
     folds = min(cv_folds, n_wells)
@@ -380,7 +389,7 @@ def fit_model(X, y, well, source="power", kind="svm", groups=None, *, cv_folds=4
         gs = GridSearchCV(pipe, pgrid, cv=cv, scoring="balanced_accuracy", n_jobs=n_jobs,
                           refit=False)
         with _one_thread():
-            gs.fit(X, y, groups=well)
+            gs.fit(X, y, groups=well, **fw)
         best = {k.replace("clf__", ""): v for k, v in gs.best_params_.items()}
         cv_score = float(gs.best_score_)
         if progress:
@@ -396,13 +405,13 @@ def fit_model(X, y, well, source="power", kind="svm", groups=None, *, cv_folds=4
 
     with _one_thread():
         P = cross_val_predict(final, X, y, groups=well, cv=cv, method="predict_proba",
-                              n_jobs=n_jobs)
+                              n_jobs=n_jobs, params=fw or None)
         thr, cov, acc = choose_threshold(P, y, classes, target_precision, min_coverage)
         if cv_score is None:
             cv_score = float(balanced_accuracy_score(y, classes[np.argmax(P, axis=1)]))
             if progress:
                 progress(f"{best}: out-of-fold balanced accuracy by well {cv_score:.3f}")
-        final.fit(X, y)
+        final.fit(X, y, **fw)
     meta = {
         "classes": [str(c) for c in classes], "counts": {str(c): int(n) for c, n in
                                                          zip(classes, counts, strict=True)},

@@ -169,7 +169,10 @@ def model_info(model) -> dict:
     kind), ``kind``, ``source``, ``n_states``, ``classes``, ``features``,
     ``training_manifest_sha256`` (of the training set; an ensemble: its members', comma
     separated; None for a model trained before it was recorded), ``training_physics_hash``
-    (the simulator physics of the training set), ``package_version`` (that trained it) and ``trained_utc``."""
+    (the simulator physics of the training set), ``package_version`` (that trained it),
+    ``trained_utc``, ``trained_on`` (``simulation``, ``field cards`` or ``simulation + field
+    cards``) and ``field_cards`` (a model trained on a user's labelled cards: their source,
+    SHA-256 and count; None otherwise)."""
     md = dict(getattr(model, "metadata", None) or {})
     sha = md.get("training_manifest_sha256")
     if sha is None and md.get("members"):
@@ -191,4 +194,8 @@ def model_info(model) -> dict:
             "features": [str(f) for f in getattr(model, "feature_names", []) or []],
             "training_manifest_sha256": sha, "training_physics_hash": phys,
             "package_version": md.get("package_version"),
-            "trained_utc": md.get("trained_utc") or md.get("combined_utc")}
+            "trained_utc": md.get("trained_utc") or md.get("combined_utc"),
+            "trained_on": md.get("trained_on") or ("simulation" if sha or phys else None),
+            "field_cards": ({k: md["field_cards"].get(k) for k in ("source", "sha256",
+                                                                   "n_cards")}
+                            if isinstance(md.get("field_cards"), dict) else None)}

@@ -84,10 +84,13 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
         return SVC(kernel="rbf", C=self.C, gamma=self.gamma, decision_function_shape="ovo",
                    cache_size=200)
 
-    def fit(self, X, y):
+    def fit(self, X, y, sample_weight=None):
+        """Fit; ``sample_weight`` (optional) weighs each sample's margin penalty (C w_i), in
+        the SVM and in the folds of the Platt fit (the sigmoids themselves unweighted)."""
         X = np.asarray(X, float)
         y = np.asarray(y)
-        self.svc_ = self._svc().fit(X, y)
+        w = None if sample_weight is None else np.asarray(sample_weight, float)
+        self.svc_ = self._svc().fit(X, y, sample_weight=w)
         self.classes_ = self.svc_.classes_
         k = len(self.classes_)
         # out-of-fold decision values for the sigmoids
@@ -96,7 +99,7 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
         folds = max(2, min(self.cv, nmin))
         skf = StratifiedKFold(folds, shuffle=True, random_state=self.random_state)
         for tr, te in skf.split(X, y):
-            m = self._svc().fit(X[tr], y[tr])
+            m = self._svc().fit(X[tr], y[tr], sample_weight=None if w is None else w[tr])
             # (two classes: libsvm returns one column as a 1-D array)
             if len(m.classes_) != k:
                 dec[te] = self.svc_.decision_function(X[te]).reshape(len(te), -1)

@@ -20,7 +20,7 @@ import numpy as np
 from rodpump.errors import ParameterError
 
 __all__ = ["GRIDS", "train", "combine", "inputs", "inputs_checked", "select_states",
-           "merge_map", "check_source"]
+           "merge_map", "check_source", "sim_inputs", "fit_inputs"]
 
 #: hyperparameter grids of ``grid`` (``--grid``)
 GRIDS = {
@@ -150,14 +150,15 @@ def _check_int(name, v, lo, hi):
 
 def train(data, out, source="power", kind="svm", states=None, augment=1, signals="measured",
           grid="quick", min_coverage=0.9, seed=0, log=None, epochs=40, merge_states=None,
-          extra_data=None, trust_pickle=False):
+          extra_data=None, trust_pickle=False, field_cards=None, labels=None,
+          label_map=None, field_weight=None):
     """Train a diagnosis model on the labelled set ``data`` and write it to ``out``.
 
     Parameters
     ----------
-    data : path
+    data : path or None
         A dataset folder of ``rodpump dataset generate`` or a Parquet file of samples
-        (:func:`rodpump.diagnosis.data.write_samples`).
+        (:func:`rodpump.diagnosis.data.write_samples`); None: ``field_cards`` only.
     out : path
         Model file: ``.json.gz`` (compact, numpy-only) or ``.joblib`` (full; the compact
         file is written beside it).
@@ -196,14 +197,59 @@ def train(data, out, source="power", kind="svm", states=None, augment=1, signals
     trust_pickle : bool
         Also read ``data`` / ``extra_data`` that are pickles (refused otherwise: reading a
         pickle runs any code it holds).
+    field_cards : path, optional
+        ``source="card"``: a user's labelled field cards (a folder of card files with
+        ``labels``, or an sktime ``.ts`` file; :func:`rodpump.diagnosis.field_cards.read_field_cards`),
+        alone (``data`` None) or beside the simulated set ("fine-tune").  Each card is its
+        own group in the CV folds; the metadata's ``field_cards`` names the source, its
+        SHA-256 and the cards' count.
+    labels, label_map : optional
+        The labels CSV (``file,state``) of a folder; the label mapping (``FIELD_LABELS`` or
+        ``LABEL=state,...``).
+    field_weight : float, optional
+        Sample weight of every field card (default: per state, that state's simulated
+        samples over its field cards, so the field cards of a state weigh as much as its
+        simulated samples; 1 without ``data``).
 
     Returns the fitted :class:`~rodpump.diagnosis.model.DiagnosticModel` (written to
     ``out``); with ``kind="best"`` the CV scores of the candidates are in its metadata."""
-    from rodpump.diagnosis import data as D
-    from rodpump.diagnosis.model import fit_model, manifest_hash, save
+    from rodpump.diagnosis.model import save
 
     log = log or (lambda s: None)
     src = check_source(source)
+    check_options(src, kind, augment, signals, grid, min_coverage, epochs)
+    if data is None and field_cards is None:
+        raise ParameterError("data: give a labelled simulated set, field_cards, or both")
+    if field_cards is not None and src != "card":
+        raise ParameterError(f"field_cards: they train card models (source = 'card'), "
+                             f"not source = {src!r}")
+    fc = None
+    if field_cards is not None:
+        from rodpump.diagnosis.field_cards import read_field_cards
+
+        fc = read_field_cards(field_cards, labels, label_map, states, log=log)
+    sim = (sim_inputs(data, src, states, augment, signals, seed, log, trust_pickle,
+                      merge_states, extra_data) if data is not None else None)
+    if sim is None:
+        man = {"training_set": None, "training_options": {
+            "states": states, "grid": grid, "seed": seed, "min_coverage": min_coverage}}
+    else:
+        man = sim[3]
+    m = fit_inputs(sim, fc, src, kind, grid, min_coverage, field_weight, man, log,
+                   epochs=epochs, seed=seed)
+    out = Path(out)
+    try:
+        save(m, out)
+        if out.suffix == ".joblib":
+            save(m, out.with_suffix(".json.gz"))
+    except OSError as e:
+        raise ParameterError(f"out = {str(out)!r}: cannot write there ({e.strerror or e})") \
+            from None
+    return m
+
+
+def check_options(src, kind, augment, signals, grid, min_coverage, epochs=40):
+    """The options of :func:`train` checked (one line naming the parameter)."""
     if kind not in ("svm", "gbm", "best", "cnn"):
         raise ParameterError(f"kind = {kind!r} is not one of svm, gbm, best, cnn")
     if kind == "cnn":
@@ -222,6 +268,17 @@ def train(data, out, source="power", kind="svm", states=None, augment=1, signals
     if not 0.0 <= min_coverage <= 1.0:
         raise ParameterError(f"min_coverage = {min_coverage} is outside the allowed range "
                              "[0, 1]")
+
+
+def sim_inputs(data, src, states=None, augment=1, signals="measured", seed=0, log=None,
+               trust_pickle=False, merge_states=None, extra_data=None):
+    """``(X, y, wells, manifest)`` of the labelled simulated set ``data`` as :func:`train`
+    trains on it (states selected, merged, augmented, ``extra_data`` added, records the
+    input checks refuse left out); ``manifest``: the metadata naming the set."""
+    from rodpump.diagnosis import data as D
+    from rodpump.diagnosis.model import manifest_hash
+
+    log = log or (lambda s: None)
     merge = merge_map(merge_states)
     samples = select_states(_load(data, "data", trust_pickle), states)
     if merge:
@@ -258,13 +315,11 @@ def train(data, out, source="power", kind="svm", states=None, augment=1, signals
     if refused:
         log(f"rodpump: {len(refused)} of {len(samples)} records refused by the input checks "
             f"and left out (first: {refused[0]})")
-    log(f"rodpump: training {kind} {src} model(s) on {len(y)} records of {n_set} samples, "
-        f"{len(np.unique(g))} wells, {len(np.unique(y))} states")
     man = {"training_set": str(data), "training_manifest_sha256": mh,
            "n_records": int(len(y)), "n_refused": len(refused), "refused": refused[:20],
+           "n_set_samples": n_set,
            "training_options": {"states": states, "augment": augment, "signals": signals,
-                                "grid": grid, "seed": seed, "min_coverage": min_coverage,
-                                "merge_states": merge,
+                                "seed": seed, "merge_states": merge,
                                 "extra_data": None if extra is None else str(extra_data)}}
     if extra is not None:
         man["extra_data_manifest_sha256"] = manifest_hash(extra)
@@ -277,12 +332,58 @@ def train(data, out, source="power", kind="svm", states=None, augment=1, signals
         man["training_set_physics_hash"] = dm.get("physics_hash")
     except (ParameterError, ImportError, OSError):
         pass
+    return X, y, g, man
+
+
+def fit_inputs(sim, fc, src, kind, grid, min_coverage, field_weight=None, man=None,
+               log=None, epochs=40, seed=0):
+    """The model :func:`train` fits on the simulated inputs ``sim`` (:func:`sim_inputs`, or
+    None) and the field cards ``fc`` (:class:`~rodpump.diagnosis.field_cards.FieldCards`,
+    or None), with the metadata ``man`` (plus ``field_cards`` and ``trained_on``)."""
+    from rodpump.diagnosis.model import fit_model
+
+    log = log or (lambda s: None)
+    man = dict(man or {})
+    opts = dict(man.get("training_options") or {})
+    opts.update(grid=grid, min_coverage=min_coverage)
+    w = None
+    if fc is None:
+        X, y, g = sim[0], sim[1], sim[2]
+    else:
+        from rodpump.diagnosis.field_cards import class_weights
+
+        wf = class_weights(None if sim is None else sim[1], fc, field_weight)
+        if sim is None:
+            X, y, g = fc.X, fc.y, fc.groups()
+            w = None if field_weight is None else wf
+            man["training_manifest_sha256"] = fc.sha256
+        else:
+            X = np.concatenate([sim[0], fc.X])
+            y = np.concatenate([np.asarray(sim[1]).astype(str), fc.y])
+            g = np.concatenate([np.asarray(sim[2]).astype(np.int64), fc.groups()])
+            w = np.concatenate([np.ones(len(sim[1])), wf])
+        fsum = fc.summary()
+        fsum["weight"] = (float(field_weight) if field_weight is not None else
+                          {s: float(wf[fc.y == s][0]) for s in fc.counts()})
+        man["field_cards"] = fsum
+        opts.update(field_cards=fc.source, field_weight=field_weight)
+        log(f"rodpump: {fc.n} field cards (weight "
+            + (f"{float(field_weight):g}" if field_weight is not None else
+               ", ".join(f"{s} {v:.3g}" for s, v in fsum["weight"].items()))
+            + ")" + ("" if sim is None else f" beside {len(sim[1])} simulated records"))
+    man["training_options"] = opts
+    man["trained_on"] = ("field cards" if sim is None else
+                         "simulation + field cards" if fc is not None else "simulation")
+    if sim is None:
+        man["n_records"] = int(len(y))
     kinds = ("svm", "gbm") if kind == "best" else (kind,)
+    log(f"rodpump: training {kind} {src} model(s) on {len(y)} records, "
+        f"{len(np.unique(g))} wells/cards, {len(np.unique(y))} states")
     fitted = {}
     for k in kinds:
         fitted[k] = fit_model(X, y, g, source=src, kind=k, manifest=man, progress=log,
                               grid=GRIDS[grid].get(k), min_coverage=min_coverage,
-                              cnn_options={"epochs": epochs, "seed": seed})
+                              cnn_options={"epochs": epochs, "seed": seed}, sample_weight=w)
         log(f"rodpump: {src} {k}: CV balanced accuracy by well "
             f"{fitted[k].metadata['cv_balanced_accuracy']:.3f}")
     win = max(fitted, key=lambda k: fitted[k].metadata["cv_balanced_accuracy"])
@@ -292,14 +393,6 @@ def train(data, out, source="power", kind="svm", states=None, augment=1, signals
                                         "hyperparameters": v.metadata["hyperparameters"],
                                         "fit_time_s": v.metadata["fit_time_s"]}
                                     for k, v in fitted.items()}
-    out = Path(out)
-    try:
-        save(m, out)
-        if out.suffix == ".joblib":
-            save(m, out.with_suffix(".json.gz"))
-    except OSError as e:
-        raise ParameterError(f"out = {str(out)!r}: cannot write there ({e.strerror or e})") \
-            from None
     return m
 
 

@@ -85,12 +85,29 @@ def read_ts(path):
     -------
     list of (position_m, load_N, label)
         Position [m] and load [N] arrays (trailing padding samples with both position 0
-        and load 0 dropped) and the label string.
+        and load 0 dropped) and the label string.  A malformed line raises its
+        :class:`ParameterError` (:func:`ts_records` keeps it and goes on).
     """
-    kn = parse_quantity("1 kN", "load", "N")
     out = []
+    for _, rec in ts_records(path):
+        if isinstance(rec, ParameterError):
+            raise rec
+        out.append(rec)
+    return out
+
+
+def ts_records(path):
+    """``(line number, record)`` of every card line of a ``.ts`` file (see :func:`read_ts`):
+    the record ``(position_m, load_N, label)``, or the :class:`ParameterError` of a line that
+    is malformed (not three ``:``-fields, a non-numeric value, positions and loads of
+    different lengths), so that one bad line does not hide the others."""
+    kn = parse_quantity("1 kN", "load", "N")
     data = False
-    for ln, line in enumerate(Path(path).read_text().splitlines(), 1):
+    try:
+        text = Path(path).read_text()
+    except (OSError, UnicodeDecodeError) as e:
+        raise ParameterError(f"{path}: cannot be read as a .ts text file ({e})") from None
+    for ln, line in enumerate(text.splitlines(), 1):
         s = line.strip()
         if not s or s.startswith("#"):
             continue
@@ -100,19 +117,21 @@ def read_ts(path):
             continue
         parts = s.split(":")
         if len(parts) != 3:
-            raise ParameterError(f"{path}: line {ln} has {len(parts)} ':'-fields, expected 3 "
-                                 "(positions:loads:label)")
+            yield ln, ParameterError(f"{path}: line {ln} has {len(parts)} ':'-fields, "
+                                     "expected 3 (positions:loads:label)")
+            continue
         try:
             x = np.array([float(v) for v in parts[0].split(",")])
             F = np.array([float(v) for v in parts[1].split(",")])
         except ValueError:
-            raise ParameterError(f"{path}: line {ln} holds a non-numeric value") from None
+            yield ln, ParameterError(f"{path}: line {ln} holds a non-numeric value")
+            continue
         if x.size != F.size:
-            raise ParameterError(f"{path}: line {ln} has {x.size} positions and {F.size} "
-                                 "loads")
+            yield ln, ParameterError(f"{path}: line {ln} has {x.size} positions and {F.size} "
+                                     "loads (the same number is needed)")
+            continue
         x, F = strip_padding(x, F)
-        out.append((x, F * kn, parts[2].strip()))
-    return out
+        yield ln, (x, F * kn, parts[2].strip())
 
 
 def strip_padding(x, F):
