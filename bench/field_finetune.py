@@ -34,7 +34,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from field_realism import ABBREV, find_cards, log  # noqa: E402
+from field_realism import ABBREV, cards_or_say, log  # noqa: E402
 
 
 def sim_subset(sim, per_state, seed):
@@ -76,10 +76,8 @@ def main(argv=None):
     ap.add_argument("--out", default="/tmp/rodpump-finetune")
     a = ap.parse_args(argv)
 
-    path = find_cards(a.cards)
+    path = cards_or_say(a.cards, "field_finetune")
     if path is None:
-        print("field_finetune: no real field cards found (../shared/field-cards/k5-dev.ts; "
-              "--cards FILE or $RODPUMP_FIELD_CARDS): nothing to measure.")
         return 0
     from rodpump.diagnosis.api import resolve_model
     from rodpump.diagnosis.evaluate import evaluate_model

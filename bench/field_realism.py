@@ -75,6 +75,15 @@ def find_cards(arg):
     return None
 
 
+def cards_or_say(arg, bench):
+    """:func:`find_cards`, saying so when there are none (the bench then has nothing to do)."""
+    path = find_cards(arg)
+    if path is None:
+        print(f"{bench}: no real field cards found (../shared/field-cards/k5-dev.ts; "
+              "--cards FILE or $RODPUMP_FIELD_CARDS): nothing to measure.")
+    return path
+
+
 def log(msg):
     print(time.strftime("%H:%M:%S"), msg, file=sys.stderr, flush=True)
 
@@ -259,10 +268,8 @@ def main(argv=None):
     ap.add_argument("--out", default="/tmp/rodpump-realism")
     a = ap.parse_args(argv)
 
-    path = find_cards(a.cards)
+    path = cards_or_say(a.cards, "field_realism")
     if path is None:
-        print("field_realism: no real field cards found (../shared/field-cards/k5-dev.ts; "
-              "--cards FILE or $RODPUMP_FIELD_CARDS): nothing to measure.")
         return 0
     from rodpump.diagnosis import data as D
     from rodpump.diagnosis.api import resolve_model
