@@ -643,10 +643,10 @@ def add_commands(sub, well_args) -> None:
                    "are pickles (.joblib/.pkl): reading a pickle runs any code it holds, so "
                    "they are refused unless you made the file yourself")
     _field_card_args(t)
-    t.add_argument("--field-weight", type=float, help="--field-cards with --data: sample "
-                   "weight of every field card (default: per state, its simulated samples "
-                   "over its field cards, so a state's field cards weigh as much as its "
-                   "simulated samples)")
+    t.add_argument("--field-weight", type=float_in(0, 1e6, lo_open=True),
+                   help="--field-cards with --data: sample weight of every field card "
+                   "(default: per state, its simulated samples over its field cards, so a "
+                   "state's field cards weigh as much as its simulated samples)")
     t.set_defaults(func=_cmd_train)
 
     c = dsub.add_parser("combine", help="one model file averaging the probabilities of "
@@ -676,15 +676,15 @@ def add_commands(sub, well_args) -> None:
                    "are pickles (.joblib/.pkl): reading a pickle runs any code it holds, so "
                    "they are refused unless you made the file yourself")
     _field_card_args(e)
-    e.add_argument("--cv", type=int, help="with --field-cards: K-fold stratified "
+    e.add_argument("--cv", type=int_in(2, 50), help="with --field-cards: K-fold stratified "
                    "cross-validation on the field cards (each fold trains on the other folds' "
                    "cards, plus --data, and scores its own); without --cv, --model is scored "
                    "on the cards")
-    e.add_argument("--field-weight", type=float, help="--cv with --data: sample weight of "
-                   "every field card (default as train's)")
-    e.add_argument("--min-coverage", type=float, default=0.9, help="--cv: abstention "
+    e.add_argument("--field-weight", type=float_in(0, 1e6, lo_open=True),
+                   help="--cv with --data: sample weight of every field card (default as train's)")
+    e.add_argument("--min-coverage", type=float_in(0, 1), default=0.9, help="--cv: abstention "
                    "answers at least this fraction (default 0.9)")
-    e.add_argument("--seed", type=int, default=0, help="--cv: seed of the folds")
+    e.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0, help="--cv: seed of the folds")
     e.set_defaults(func=_cmd_evaluate, out_folder="out")
 
     p = dsub.add_parser("predict", help="diagnose measured power curves or dynamometer "
