@@ -17,7 +17,7 @@ common pump states (``--classes 12``: the twelve classes of the set):
 
 Accuracy is given over the cards the input checks take and, as field_realism counts it,
 over all the cards with the refused ones (cards that do not close) counted wrong.  Each
-fold trains through :func:`rodpump.diagnosis.field_cards.cross_validate`, i.e. the same
+fold trains through :func:`rodpump.diagnosis.training.cross_validate`, i.e. the same
 path as ``rodpump diagnose evaluate --field-cards K5 --label-map FIELD_LABELS --cv 5``.
 The cards are read from ../shared and never copied into the repository.
 """
@@ -81,8 +81,8 @@ def main(argv=None):
         return 0
     from rodpump.diagnosis.api import resolve_model
     from rodpump.diagnosis.evaluate import evaluate_model
-    from rodpump.diagnosis.field_cards import cross_validate, read_field_cards
-    from rodpump.diagnosis.training import sim_inputs
+    from rodpump.diagnosis.field_cards import read_field_cards
+    from rodpump.diagnosis.training import cross_validate, sim_inputs
     from rodpump.states.realism import NINE_STATES, TWELVE_STATES
 
     states = list(NINE_STATES if a.classes == 9 else TWELVE_STATES)

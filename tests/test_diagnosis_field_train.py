@@ -196,7 +196,8 @@ def test_class_weights_balance_field_cards_against_the_simulated_samples(field):
 
 def test_cross_validation_never_trains_on_a_card_it_scores(field, monkeypatch):
     import rodpump.diagnosis.training as T
-    from rodpump.diagnosis.field_cards import cross_validate, read_field_cards
+    from rodpump.diagnosis.field_cards import read_field_cards
+    from rodpump.diagnosis.training import cross_validate
 
     fc = read_field_cards(field["ts"])
     seen = []

@@ -24,6 +24,8 @@ LAYERS = (
     ("registry", "reference"),
     # the one path of a diagnosis
     ("card_kind", "cycle", "api"),   # cycle: the cycle finding of the one path
+    # a user's labelled field cards as card rows (read through the one path's cycle)
+    ("field_cards",),
     # what the commands run, the commands
     ("training", "known_well_training", "cli"),
 )

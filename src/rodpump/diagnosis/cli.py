@@ -148,7 +148,8 @@ def _evaluate_field_cards(args, trust) -> int:
     """``evaluate --field-cards PATH``: ``--cv K`` cross-validated training on the cards
     (plus ``--data``), else the ``--model`` scored on them."""
     from rodpump.diagnosis.evaluate import evaluate_model
-    from rodpump.diagnosis.field_cards import cross_validate, read_field_cards
+    from rodpump.diagnosis.field_cards import read_field_cards
+    from rodpump.diagnosis.training import cross_validate
 
     def log(s):
         print(s, file=sys.stderr, flush=True)
@@ -251,9 +252,7 @@ def _plot(path, rec, d, X):
         fig.savefig(f, format="png", dpi=110)
 
 
-#: file name endings taken from a folder given to ``predict``
-INPUT_SUFFIXES = (".csv", ".tsv", ".txt", ".dat", ".prn", ".asc", ".json", ".xlsx", ".xlsm",
-                  ".dyn", ".npy", ".npz", ".mat", ".parquet")
+from rodpump.diagnosis.data import INPUT_SUFFIXES  # noqa: E402  (predict's folder files)
 
 
 def expand_inputs(inputs) -> list[str]:

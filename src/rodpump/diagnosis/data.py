@@ -32,6 +32,9 @@ POWER_COLS = ("power_W", "motor_active_power_W", "motor_power_W", "power_w")
 TIME_COLS = ("t_s", "time_s")
 ANGLE_COLS = ("crank_angle_rad",)
 POS_COLS = ("position_m", "polished_rod_position_m", "card_position_m", "surface_position_m")
+#: file name endings taken from a folder given to ``predict``
+INPUT_SUFFIXES = (".csv", ".tsv", ".txt", ".dat", ".prn", ".asc", ".json", ".xlsx", ".xlsm",
+                  ".dyn", ".npy", ".npz", ".mat", ".parquet")
 LOAD_COLS = ("load_N", "polished_rod_load_N", "card_load_N", "surface_load_N")
 
 

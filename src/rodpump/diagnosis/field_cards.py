@@ -1,7 +1,8 @@
 """A user's own labelled field cards as training samples of the card model (an optional
 user feature: the shipped models stay trained on simulation only).
 
-    from rodpump.diagnosis.field_cards import read_field_cards, cross_validate
+    from rodpump.diagnosis.field_cards import read_field_cards
+    from rodpump.diagnosis.training import cross_validate
     fc = read_field_cards("cards/", labels="labels.csv")             # files + file,state CSV
     fc = read_field_cards("k5.ts", label_map="FIELD_LABELS")         # sktime .ts (m, kN)
     res = cross_validate(fc, k=5, data="sets/train")                 # honest score
@@ -23,9 +24,10 @@ each (as ``diagnose predict`` refuses it), and counted; a state with fewer cards
 needed (2 to train, K for K-fold cross-validation) refuses the input.
 
 Each field card is its own group (no well ids are known): cross-validation folds and the
-abstention threshold never split a card.  :func:`cross_validate` scores a model trained on
-field cards on those same cards the only honest way: stratified K-fold, every fold trained on
-the other folds' cards (plus the simulated set, if given) and scored on its own.
+abstention threshold never split a card.  :func:`rodpump.diagnosis.training.cross_validate`
+scores a model trained on field cards on those same cards the only honest way: stratified
+K-fold, every fold trained on the other folds' cards (plus the simulated set, if given) and
+scored on its own.
 """
 
 from __future__ import annotations
@@ -177,7 +179,12 @@ def _folder_cards(folder, labels, lmap, known, refused):
             used.append(p)
         except ParameterError as e:
             refused.append(f"{name}: refused: {str(e).replace(repr(str(p)), '').strip(': ')}")
-    return out, used
+    from rodpump.diagnosis.data import INPUT_SUFFIXES
+
+    listed = {Path(name).name for _, name, _ in rows} | {labels.name}
+    unlisted = sorted(q.name for q in base.iterdir() if q.is_file() and q.name not in listed
+                      and q.suffix.lower() in INPUT_SUFFIXES and not q.name.startswith("."))
+    return out, used, unlisted
 
 
 def _ts_cards(path, lmap, known, refused):
@@ -219,7 +226,10 @@ def read_field_cards(path, labels=None, label_map=None, states=None, min_per_sta
     p = Path(path)
     refused: list = []
     if p.is_dir():
-        cards, used = _folder_cards(p, labels, lmap, known, refused)
+        cards, used, unlisted = _folder_cards(p, labels, lmap, known, refused)
+        if unlisted:
+            log(f"rodpump: {len(unlisted)} card file(s) of {str(p)!r} have no row in the "
+                f"labels CSV and are not used (first: {unlisted[0]})")
         lab = Path(labels) if labels is not None else p / "labels.csv"
         sha = _sha256(lab, *sorted(used))
         labels = str(lab)
@@ -287,70 +297,3 @@ def class_weights(y_sim, fc: FieldCards, weight=None) -> np.ndarray:
     cnt = fc.counts()
     return np.array([max(1.0, float(np.sum(ys == s)) / cnt[s]) if np.any(ys == s) else 1.0
                      for s in fc.y])
-
-
-def cross_validate(fc: FieldCards, k: int = 5, data=None, states=None, field_weight=None,
-                   kind="svm", grid="quick", min_coverage=0.9, seed=0, signals="measured",
-                   augment=1, log=None, trust_pickle=False, sim=None) -> dict:
-    """Stratified ``k``-fold cross-validation on the field cards ``fc``: each fold a model
-    trained (as :func:`rodpump.diagnosis.training.train`) on the other folds' cards plus
-    the simulated set ``data`` (if given), scored on the fold's cards.  Returns the
-    :func:`rodpump.diagnosis.evaluate.metrics` of the pooled out-of-fold answers (accuracy,
-    per-state recall, confusion, coverage) with ``folds`` (each fold's card ids, accuracy).
-    ``sim``: the simulated inputs already built (:func:`~rodpump.diagnosis.training.sim_inputs`)
-    instead of ``data``."""
-    from sklearn.model_selection import StratifiedKFold
-
-    from rodpump.diagnosis.evaluate import metrics
-    from rodpump.diagnosis.model import UNCERTAIN
-    from rodpump.diagnosis.training import _check_int, fit_inputs, sim_inputs
-
-    log = log or (lambda s: None)
-    _check_int("cv", k, 2, 50)
-    few = {s: n for s, n in fc.counts().items() if n < k}
-    if few:
-        s, n = min(few.items(), key=lambda kv: kv[1])
-        raise ParameterError(f"cv = {k}: state {s!r} has {n} field card"
-                             f"{'s' if n != 1 else ''}; {k}-fold cross-validation needs at "
-                             f"least {k} a state (lower cv, add cards, or leave it out with "
-                             "states)")
-    if sim is None and data is not None:
-        sim = sim_inputs(data, "card", states, augment, signals, seed, log, trust_pickle)
-    skf = StratifiedKFold(n_splits=k, shuffle=True, random_state=seed)
-    P_all, pred_all, y_all, folds, classes_all = [], [], [], [], set()
-    for i, (tr, te) in enumerate(skf.split(fc.X, fc.y)):
-        assert not set(tr) & set(te)
-        m = fit_inputs(sim, fc.subset(tr), "card", kind, grid, min_coverage, field_weight,
-                       man={}, log=lambda s: None)
-        P = m.predict_proba(fc.X[te])
-        cls = list(m.classes)
-        best = np.asarray(cls, dtype=object)[np.argmax(P, axis=1)].astype(str)
-        pred = np.where(P.max(axis=1) >= m.threshold, best, UNCERTAIN)
-        acc = float(np.mean(best == fc.y[te]))
-        folds.append({"fold": i, "test": [fc.ids[j] for j in te], "n_train": int(len(tr)),
-                      "n_test": int(len(te)), "accuracy": acc,
-                      "threshold": float(m.threshold)})
-        log(f"rodpump: fold {i + 1}/{k}: trained on {len(tr)} field cards"
-            f"{'' if sim is None else f' + {len(sim[1])} simulated records'}, accuracy "
-            f"{acc:.3f} on its {len(te)} held-out cards")
-        classes_all |= set(cls)
-        P_all.append((te, P, cls))
-        pred_all.append(pred)
-        y_all.append(fc.y[te])
-    labels = sorted(set(fc.y) | classes_all)
-    # probabilities on the union of the folds' classes (a fold may lack a simulated-only one)
-    n = fc.n
-    P = np.zeros((n, len(labels)))
-    pred = np.empty(n, dtype=object)
-    for (te, Pf, cls), pf in zip(P_all, pred_all, strict=True):
-        for j, c in enumerate(cls):
-            P[te, labels.index(c)] = Pf[:, j]
-        pred[te] = pf
-    res = metrics(fc.y, pred, labels, P, labels)
-    res.update(cv=k, folds=folds, field_cards=fc.summary(), seed=seed,
-               simulated_set=None if sim is None else str(sim[3].get("training_set")),
-               n_simulated_records=None if sim is None else int(len(sim[1])),
-               field_weight=("per state: simulated samples of the state / its field cards"
-                             if field_weight is None and sim is not None else
-                             (1.0 if field_weight is None else float(field_weight))))
-    return res

@@ -20,7 +20,7 @@ import numpy as np
 from rodpump.errors import ParameterError
 
 __all__ = ["GRIDS", "train", "combine", "inputs", "inputs_checked", "select_states",
-           "merge_map", "check_source", "sim_inputs", "fit_inputs"]
+           "merge_map", "check_source", "sim_inputs", "fit_inputs", "cross_validate"]
 
 #: hyperparameter grids of ``grid`` (``--grid``)
 GRIDS = {
@@ -394,6 +394,73 @@ def fit_inputs(sim, fc, src, kind, grid, min_coverage, field_weight=None, man=No
                                         "fit_time_s": v.metadata["fit_time_s"]}
                                     for k, v in fitted.items()}
     return m
+
+
+def cross_validate(fc, k: int = 5, data=None, states=None, field_weight=None,
+                   kind="svm", grid="quick", min_coverage=0.9, seed=0, signals="measured",
+                   augment=1, log=None, trust_pickle=False, sim=None) -> dict:
+    """Stratified ``k``-fold cross-validation on the field cards ``fc``
+    (:func:`rodpump.diagnosis.field_cards.read_field_cards`): each fold a model
+    trained (as :func:`rodpump.diagnosis.training.train`) on the other folds' cards plus
+    the simulated set ``data`` (if given), scored on the fold's cards.  Returns the
+    :func:`rodpump.diagnosis.evaluate.metrics` of the pooled out-of-fold answers (accuracy,
+    per-state recall, confusion, coverage) with ``folds`` (each fold's card ids, accuracy).
+    ``sim``: the simulated inputs already built (:func:`~rodpump.diagnosis.training.sim_inputs`)
+    instead of ``data``."""
+    from sklearn.model_selection import StratifiedKFold
+
+    from rodpump.diagnosis.evaluate import metrics
+    from rodpump.diagnosis.model import UNCERTAIN
+
+    log = log or (lambda s: None)
+    _check_int("cv", k, 2, 50)
+    few = {s: n for s, n in fc.counts().items() if n < k}
+    if few:
+        s, n = min(few.items(), key=lambda kv: kv[1])
+        raise ParameterError(f"cv = {k}: state {s!r} has {n} field card"
+                             f"{'s' if n != 1 else ''}; {k}-fold cross-validation needs at "
+                             f"least {k} a state (lower cv, add cards, or leave it out with "
+                             "states)")
+    if sim is None and data is not None:
+        sim = sim_inputs(data, "card", states, augment, signals, seed, log, trust_pickle)
+    skf = StratifiedKFold(n_splits=k, shuffle=True, random_state=seed)
+    P_all, pred_all, y_all, folds, classes_all = [], [], [], [], set()
+    for i, (tr, te) in enumerate(skf.split(fc.X, fc.y)):
+        assert not set(tr) & set(te)
+        m = fit_inputs(sim, fc.subset(tr), "card", kind, grid, min_coverage, field_weight,
+                       man={}, log=lambda s: None)
+        P = m.predict_proba(fc.X[te])
+        cls = list(m.classes)
+        best = np.asarray(cls, dtype=object)[np.argmax(P, axis=1)].astype(str)
+        pred = np.where(P.max(axis=1) >= m.threshold, best, UNCERTAIN)
+        acc = float(np.mean(best == fc.y[te]))
+        folds.append({"fold": i, "test": [fc.ids[j] for j in te], "n_train": int(len(tr)),
+                      "n_test": int(len(te)), "accuracy": acc,
+                      "threshold": float(m.threshold)})
+        log(f"rodpump: fold {i + 1}/{k}: trained on {len(tr)} field cards"
+            f"{'' if sim is None else f' + {len(sim[1])} simulated records'}, accuracy "
+            f"{acc:.3f} on its {len(te)} held-out cards")
+        classes_all |= set(cls)
+        P_all.append((te, P, cls))
+        pred_all.append(pred)
+        y_all.append(fc.y[te])
+    labels = sorted(set(fc.y) | classes_all)
+    # probabilities on the union of the folds' classes (a fold may lack a simulated-only one)
+    n = fc.n
+    P = np.zeros((n, len(labels)))
+    pred = np.empty(n, dtype=object)
+    for (te, Pf, cls), pf in zip(P_all, pred_all, strict=True):
+        for j, c in enumerate(cls):
+            P[te, labels.index(c)] = Pf[:, j]
+        pred[te] = pf
+    res = metrics(fc.y, pred, labels, P, labels)
+    res.update(cv=k, folds=folds, field_cards=fc.summary(), seed=seed,
+               simulated_set=None if sim is None else str(sim[3].get("training_set")),
+               n_simulated_records=None if sim is None else int(len(sim[1])),
+               field_weight=("per state: simulated samples of the state / its field cards"
+                             if field_weight is None and sim is not None else
+                             (1.0 if field_weight is None else float(field_weight))))
+    return res
 
 
 def combine(models, out, merge_states=None, weights=None):
