@@ -516,7 +516,8 @@ def test_cli_train_end_to_end_on_a_generated_set(tmp_path):
     assert ev["n_left_out_unknown_states"] > 0 and set(ev["recall"]) == {"normal", "rod_parting"}
     # a parted string is unmistakable on a card (a thin band at the weight of the rods above)
     assert ev["recall"]["rod_parting"] == 1.0
-    for bad, msg in ((["--augment", "0"], "--augment: value = 0"), (["--kind", "mlp"], "--kind = 'mlp'"),
+    for bad, msg in ((["--augment", "0"], "--augment = 0 is outside the allowed range [1, 20]"),
+                     (["--kind", "mlp"], "--kind = 'mlp'"),
                      (["--states", "nope"], "--states = 'nope'"),
                      (["--kind", "cnn", "--source", "card"], "power curves only")):
         r = _cli("train", "--data", str(d), "--out", str(tmp_path / "x.json.gz"), *bad)

@@ -466,4 +466,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # ``python -m rodpump.cli``: run the package's module, not this __main__ copy of it (the
+    # subcommands build their options with rodpump.cli's types, which this copy would not
+    # recognise as its own)
+    from rodpump.cli import main as _main
+
+    sys.exit(_main())
