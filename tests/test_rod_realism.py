@@ -83,6 +83,46 @@ def test_free_vibration_decays_as_the_gibbs_damping_closed_form():
     assert np.median(np.diff(sol.t[pk])) == pytest.approx(T1, rel=0.01)
 
 
+@pytest.mark.parametrize("beta", [3e-3, 1e-2])
+def test_free_vibration_decays_as_the_kelvin_voigt_closed_form(beta):
+    """Strain-rate (Kelvin-Voigt) damping C_j = beta K_j, no viscous damping: the continuous
+    rod's modes decay with zeta_k = omega_k beta / 2, so the first mode (omega_1 = pi a /
+    (2L)) rings with zeta_1 = pi a beta / (4 L), and a rigid motion of the string (the
+    pumping stroke's mid-stroke speed) meets no damping force at all, unlike Gibbs'
+    viscous term.  Logarithmic decrement of the bottom displacement released in the first
+    mode shape (second solver: SciPy's RK45 on the same element equations)."""
+    from scipy.linalg import eigh
+
+    rods, ra = _uniform_string(D=0.0, beta=beta)
+    n = len(ra.m)
+    zero = np.zeros(n)
+    _, shapes = eigh(stiffness_matrix(ra), np.diag(ra.m))
+    u0 = 0.01 * shapes[:, 0] / np.abs(shapes[:, 0]).max()
+
+    def f(t, y):
+        out = np.empty(n)
+        rod_accelerations(y[:n], y[n:], 0.0, 0.0, 0.0, ra.m, ra.K, ra.Cs, zero, ra.c_v,
+                          ra.F_c, ra.v_eps, out)
+        return np.concatenate([y[n:], out])
+
+    w1 = math.pi * rods.average_wave_speed_m_s() / (2 * rods.length_m)
+    T1 = 2 * math.pi / w1
+    sol = solve_ivp(f, (0, 5 * T1), np.concatenate([u0, zero]), max_step=T1 / 300,
+                    rtol=1e-8, atol=1e-10)
+    ub = sol.y[n - 1]
+    pk, _ = find_peaks(ub)
+    assert len(pk) >= 4
+    zeta = -np.polyfit(sol.t[pk], np.log(np.abs(ub[pk])), 1)[0] / w1
+    assert zeta == pytest.approx(w1 * beta / 2, rel=0.05)
+    # a rigid motion: polished rod and every node moving at 1 m/s, no strain rate, no
+    # damping force (a viscous c_v would decelerate every node by c_v / m)
+    out = np.empty(n)
+    _, power = rod_accelerations(zero, np.ones(n), 0.0, 1.0, 0.0, ra.m, ra.K, ra.Cs, zero,
+                                 ra.c_v, ra.F_c, ra.v_eps, out)
+    np.testing.assert_allclose(out, 0.0, atol=1e-9)
+    assert power == pytest.approx(0.0, abs=1e-9)
+
+
 @pytest.mark.parametrize("ratio", [0.1, 0.25, 0.3])
 def test_bottom_force_harmonic_reaches_the_top_as_one_over_cos(ratio):
     """Undamped continuous rod, top fixed, harmonic force F_b at the bottom: the top force

@@ -173,7 +173,9 @@ MAX_STRETCH_FRACTION_FG = 0.45
 FIBREGLASS_NN0_RANGE = (0.15, 0.3)
 #: Gibbs damping factor of the population (log-uniform; the Couette drag of the well's
 #: liquid is added) [-]
-DAMPING_RANGE = (0.05, 0.2)
+DAMPING_RANGE = (0.025, 0.1)
+#: Kelvin-Voigt (strain-rate) damping time of the rod material and couplings, log-uniform [s]
+STRUCTURAL_DAMPING_RANGE_S = (3e-3, 1e-2)
 #: the string length at which DAMPING_RANGE applies [m] (D grows with the length at a
 #: constant damping coefficient per unit mass), and the bounds of the resulting factor [-]
 DAMPING_REF_DEPTH_M, DAMPING_CLIP = 1200.0, (0.02, 0.4)
@@ -854,7 +856,7 @@ def _draw(rng, seed, index, n_elements, rng_fg, liquid_rate_m3d=None) -> WellPar
     rods = RodStringParams(
         tapers=tapers, n_elements=n_el, damping_factor=D_damp,
         plunger_friction_N=F_pf, stuffing_box_friction_N=F_sb,
-        structural_damping_s=float(rng.uniform(5e-5, 3e-4)),
+        structural_damping_s=float(math.exp(rng.uniform(*np.log(STRUCTURAL_DAMPING_RANGE_S)))),
         coulomb_friction_N=fric * sum(
             t.density_kgm3 * t.area_m2 * t.length_m for t in tapers) * G,
         plunger_mass_kg=float(rng.uniform(8.0, 30.0)),
