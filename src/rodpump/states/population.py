@@ -47,11 +47,18 @@ well configurations, reproducible from ``(seed, index)``:
 * a tubing head pressure of 0.2-1.2 MPa (30-175 psi, :data:`WELLHEAD_PRESSURE_RANGE_PA`);
 * free gas at the intake only in the gassy wells (a fifth, 0.5-3 % past the gas anchor,
   drawn from their own random stream; gas interference starts at 5 %);
-* Gibbs damping factor 0.05-0.2, log-uniform (the middle of the range reported between
-  Gibbs' design value and field fits) at 1200 m, scaled with the string length (a
-  constant damping coefficient per unit rod mass, 0.02-0.4) plus the Couette drag of the well's liquid on the
-  rods (:func:`rodpump.simulator.rod_string.couette_damping_factor`); normal wells keep a
+* Gibbs damping factor 0.025-0.1, log-uniform at 1200 m (half the middle of the range
+  reported between Gibbs' design value and field fits: the real parted strings, which lift
+  no fluid, open their cards by half what 0.05-0.2 gives; docs/validation.md), scaled with
+  the string length (a constant damping coefficient per unit rod mass, 0.02-0.4) plus the
+  Couette drag of the well's liquid on the rods
+  (:func:`rodpump.simulator.rod_string.couette_damping_factor`); normal wells keep a
   viscosity below 0.045 Pa s (heavier oils are the ``heavy_oil`` state);
+* a Kelvin-Voigt (strain-rate) damping time ``rods.structural_damping_s`` of 3-10 ms,
+  log-uniform (:data:`STRUCTURAL_DAMPING_RANGE_S`): it damps the first mode, ratio
+  ``zeta_1 = omega_1 beta / 2 = pi a beta / (4 L)``, 0.01-0.03 at 1200 m, without a force
+  on the rigid motion of the string, so the card rings as little as the field's without
+  opening at mid-stroke;
 * a motor sized for the quasi-static load (RMS and peak gearbox torque, the pumped-off
   fluid load, and a parted string under 1.4 x rated torque) and scaled in per
   unit from the dissertation's 30 kW motor, 4-12 poles and 50/60 Hz, belt and reducer
