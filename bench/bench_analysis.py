@@ -15,21 +15,22 @@ resampled to the point count):
 
 from __future__ import annotations
 
-import argparse
+import sys
 import time
 
 import numpy as np
 from _probe import machine_probe as _probe  # noqa: E402  (bench/ is on sys.path)
 
 from rodpump.analysis import StringModel, analyze_card, finite_difference, gibbs
+from rodpump.cli import int_in, run_script, script_parser
 from rodpump.config import load_preset
 from rodpump.simulator.simulation import simulate
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cards", type=int, default=2000)
-    ap.add_argument("--points", type=int, default=200)
+    ap = script_parser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cards", type=int_in(1, 1_000_000), default=2000)
+    ap.add_argument("--points", type=int_in(16, 4096), default=200)
     args = ap.parse_args(argv)
     p = load_preset("seed-default")
     r = simulate(p)
@@ -105,4 +106,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_script(main))

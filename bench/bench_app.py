@@ -12,19 +12,21 @@ when that file exists (machines of the same kind differ by 2-3x).
 
 from __future__ import annotations
 
-import argparse
 import socket
 import statistics
+import sys
 import threading
 import time
 
 from _probe import machine_probe as _probe  # noqa: E402  (bench/ is on sys.path)
 
+from rodpump.cli import int_in, run_script, script_parser
+
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--repeat", type=int, default=7)
+    ap = script_parser()
+    ap.add_argument("--workers", type=int_in(1, 64), default=2)
+    ap.add_argument("--repeat", type=int_in(1, 1000), default=7)
     args = ap.parse_args()
     import httpx
     import uvicorn
@@ -110,4 +112,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_script(main))

@@ -22,7 +22,6 @@ The machine is shared: run it when it is quiet, or read the probe figure beside 
 
 from __future__ import annotations
 
-import argparse
 import collections
 import os
 import sys
@@ -32,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 from _probe import machine_probe as probe  # noqa: E402  (bench/ is on sys.path)
+
+from rodpump.cli import int_in, run_script, script_parser
 
 
 def stage_profile(cfg, n: int):
@@ -88,14 +89,14 @@ def stage_profile(cfg, n: int):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--n", type=int, default=120, help="samples for the parallel run")
-    ap.add_argument("--n-baseline", type=int, default=None,
+    ap = script_parser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int_in(1, 10_000_000), default=120, help="samples for the parallel run")
+    ap.add_argument("--n-baseline", type=int_in(1, 10_000_000), default=None,
                     help="samples for the in-process baseline (default n/3)")
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--workers", type=int_in(1, 1024), default=2)
+    ap.add_argument("--seed", type=int_in(0, 2**63 - 1), default=1)
     ap.add_argument("--states", default=None, help="comma-separated states (default all)")
-    ap.add_argument("--points", type=int, default=200)
+    ap.add_argument("--points", type=int_in(16, 4096), default=200)
     a = ap.parse_args(argv)
 
     from rodpump.dataset import generate
@@ -179,4 +180,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_script(main))

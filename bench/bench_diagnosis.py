@@ -22,7 +22,6 @@ The machine probe of shared/tools/machine_probe.py is printed beside the figures
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import time
@@ -34,6 +33,7 @@ os.environ.setdefault("MKL_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 from _probe import machine_probe as probe  # noqa: E402  (bench/ is on sys.path)
 
+from rodpump.cli import int_in, run_script, script_parser
 from rodpump.diagnosis import data as D  # noqa: E402
 from rodpump.diagnosis.api import builtin_model  # noqa: E402
 from rodpump.diagnosis.data import card_matrix, power_matrix  # noqa: E402
@@ -55,9 +55,9 @@ def _record(row, rng, m, noise=0.01):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--n", type=int, default=20000)
-    ap.add_argument("--train", type=int, default=10000)
+    ap = script_parser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int_in(1, 10_000_000), default=20000)
+    ap.add_argument("--train", type=int_in(10, 10_000_000), default=10000)
     ap.add_argument("--data", help="a generated set: training time on its records (default: "
                     "seed-default curves)")
     ap.add_argument("--models", nargs="*", default=[], help="further model files to time")
@@ -162,4 +162,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_script(main))

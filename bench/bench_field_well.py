@@ -33,13 +33,14 @@ The well is built from the record's equipment by ``docs/studies/field_well_52062
 
 from __future__ import annotations
 
-import argparse
 import dataclasses as dc
 import json
 import sys
 from pathlib import Path
 
 import numpy as np
+
+from rodpump.cli import check_out_file_writable, run_script, script_parser
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "docs" / "studies"))
@@ -64,10 +65,12 @@ def _sim(p, spm, k_cw):
 def main(argv=None) -> int:
     import field_well_5206267 as S
 
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = script_parser(description=__doc__.splitlines()[0])
     ap.add_argument("--well", default=str(S.DEFAULT))
     ap.add_argument("--json", help="write the figures to this file")
     a = ap.parse_args(argv)
+    if a.json:
+        check_out_file_writable("--json", a.json)
     path = Path(a.well)
     if not path.is_file():
         print(f"{path} is not here (the shared field wells are not shipped): skipped")
@@ -205,4 +208,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_script(main))

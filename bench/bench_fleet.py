@@ -15,16 +15,18 @@ time) and the machine_probe figure.
 
 from __future__ import annotations
 
-import argparse
 import datetime as dt
 import os
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 from _probe import machine_probe
 
+from rodpump.cli import int_in, run_script, script_parser
 from rodpump.config import load_preset, params_to_toml
+from rodpump.errors import ParameterError
 from rodpump.fleet.analyze import analyze_pending
 from rodpump.fleet.ingest import ingest
 from rodpump.fleet.store import open_store
@@ -120,16 +122,19 @@ def run(db, folder, params, label, pump=True, workers=0, base=None):
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--wells", type=int, default=20)
-    ap.add_argument("--cards", type=int, default=100)
+    ap = script_parser()
+    ap.add_argument("--wells", type=int_in(1, 100000), default=20)
+    ap.add_argument("--cards", type=int_in(1, 1_000_000), default=100)
     ap.add_argument("--pg", default=os.environ.get("RODPUMP_TEST_PG_URL"))
-    ap.add_argument("--readers", type=int, default=0,
+    ap.add_argument("--readers", type=int_in(0, 64), default=0,
                     help="also ingest with this many reading processes")
     ap.add_argument("--stream", default=None,
                     help="the folder of 'rodpump fleet emulate' (population wells, with "
                          "rod-tubing friction) instead of the two presets' cards")
     a = ap.parse_args()
+    if a.stream and not (Path(a.stream) / "wells").is_dir():
+        raise ParameterError(f"--stream = {a.stream!r} is not the folder of a "
+                             f"'rodpump fleet emulate' run (no wells/ folder in it)")
     probe0 = machine_probe()
     with tempfile.TemporaryDirectory() as d:
         d = Path(d)
@@ -137,7 +142,6 @@ def main():
             import tomllib
 
             from rodpump.config import params_from_dict
-
             src = Path(a.stream)
             params = {f.stem: params_from_dict(tomllib.loads(f.read_text()))
                       for f in sorted((src / "wells").glob("*.toml"))}
@@ -145,6 +149,9 @@ def main():
 
             for w in params:
                 shutil.copytree(src / w, d / "in" / w)
+            if not params:
+                raise ParameterError(f"--stream = {a.stream!r}: its wells/ folder holds no "
+                                     f"well (WELL.toml)")
             print(f"stream {src}: {len(params)} wells")
         else:
             t = time.perf_counter()
@@ -170,4 +177,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_script(main))

@@ -15,7 +15,6 @@ The machine probe of shared/tools/machine_probe.py is printed beside the figures
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import time
@@ -26,11 +25,13 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 from _probe import machine_probe as probe  # noqa: E402  (bench/ is on sys.path)
 
+from rodpump.cli import int_in, run_script, script_parser
+
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--n", type=int, default=4000)
-    ap.add_argument("--wells", type=int, default=20)
+    ap = script_parser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int_in(1, 10_000_000), default=4000)
+    ap.add_argument("--wells", type=int_in(1, 100000), default=20)
     a = ap.parse_args(argv)
     from rodpump.diagnosis.api import builtin_model
     from rodpump.diagnosis.reference import (
@@ -80,4 +81,4 @@ def _timed(f):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_script(main))

@@ -10,7 +10,6 @@ re-evaluated the whole quasi-static torque curve, 180 Numba calls, at every tria
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import os
 import sys
@@ -19,6 +18,7 @@ import time
 import numpy as np
 from _probe import machine_probe as _probe  # noqa: E402  (bench/ is on sys.path)
 
+from rodpump.cli import int_in, run_script, script_parser
 from rodpump.states.population import (
     G,
     _quasi_static_torque,
@@ -42,8 +42,8 @@ def balance_baseline(geom, masses, F_up, F_dn, m_rod, w_cr):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--wells", type=int, default=30)
+    ap = script_parser(description=__doc__.splitlines()[0])
+    ap.add_argument("--wells", type=int_in(1, 100000), default=30)
     a = ap.parse_args(argv)
     sample_well(0, 0)  # compile / load caches
     t = time.perf_counter()
@@ -67,4 +67,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_script(main))

@@ -14,7 +14,6 @@ process.  It also prints the figure of /work/shared/tools/machine_probe.py when 
 
 from __future__ import annotations
 
-import argparse
 import os
 import subprocess
 import sys
@@ -22,6 +21,7 @@ import time
 
 import numpy as np
 
+from rodpump.cli import float_in, int_in, run_script, script_parser
 from rodpump.emulation.adapters import SimBenchAdapter, UdpAdapter, UdpBenchPeer
 from rodpump.emulation.controller import EmulationController
 from rodpump.emulation.emulate import state_params
@@ -33,12 +33,12 @@ PROBE = "/work/shared/tools/machine_probe.py"
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--minutes", type=float, default=10.0)
+    ap = script_parser()
+    ap.add_argument("--minutes", type=float_in(0, 1440, "min", lo_open=True), default=10.0)
     ap.add_argument("--adapter", choices=("sim", "udp"), default="sim")
     ap.add_argument("--state", default="normal")
     ap.add_argument("--machine-model", choices=("dq", "lag"), default="dq")
-    ap.add_argument("--rt-priority", type=int, default=None,
+    ap.add_argument("--rt-priority", type=int_in(1, 99), default=None,
                     help="SCHED_FIFO priority of the loop (default: normal scheduling)")
     a = ap.parse_args()
     if os.path.exists(PROBE):
@@ -101,4 +101,4 @@ def main():
 
 if __name__ == "__main__":
     np.seterr(all="ignore")
-    main()
+    sys.exit(run_script(main))

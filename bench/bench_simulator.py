@@ -11,7 +11,6 @@ process, as a ratio.
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import tempfile
@@ -22,6 +21,7 @@ os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="rodpump-bench-")
 
 import numpy as np  # noqa: E402
 
+from rodpump.cli import int_in, run_script, script_parser
 from rodpump.config import load_preset  # noqa: E402
 from rodpump.simulator import kernel as K  # noqa: E402
 from rodpump.simulator.simulation import simulate  # noqa: E402
@@ -49,9 +49,9 @@ def kernel_cycles(p, n_el, cycles, dt=None):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--elements", type=int, nargs="+", default=[10, 30, 100])
-    ap.add_argument("--cycles", type=int, default=5)
+    ap = script_parser(description=__doc__.splitlines()[0])
+    ap.add_argument("--elements", type=int_in(2, 10000), nargs="+", default=[10, 30, 100])
+    ap.add_argument("--cycles", type=int_in(1, 10000), default=5)
     ap.add_argument("--no-scipy", action="store_true")
     a = ap.parse_args(argv)
     p = load_preset("seed-default")
@@ -92,4 +92,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_script(main))

@@ -24,7 +24,6 @@ The cards are read from ../shared and never copied into the repository.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -35,6 +34,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from field_realism import ABBREV, cards_or_say, log  # noqa: E402
+
+from rodpump.cli import float_in, int_in, run_script, script_parser
 
 
 def sim_subset(sim, per_state, seed):
@@ -63,16 +64,16 @@ def row(name, res, n_all, states):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = script_parser(description=__doc__.splitlines()[0])
     ap.add_argument("--cards", help="the .ts file of real cards (default: "
                     "../shared/field-cards/k5-dev.ts)")
-    ap.add_argument("--classes", type=int, default=9, choices=(9, 12))
+    ap.add_argument("--classes", type=int_in(9, 12), default=9, choices=(9, 12))
     ap.add_argument("--data", help="simulated set for (b) when /tmp/rp4/train is absent")
-    ap.add_argument("--sim-per-state", type=int, default=0, help="keep at most N simulated "
+    ap.add_argument("--sim-per-state", type=int_in(0, 10_000_000), default=0, help="keep at most N simulated "
                     "samples a state (whole wells; 0: all)")
-    ap.add_argument("--field-weight", type=float, default=None)
-    ap.add_argument("--cv", type=int, default=5)
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--field-weight", type=float_in(0, 1e6, lo_open=True), default=None)
+    ap.add_argument("--cv", type=int_in(2, 50), default=5)
+    ap.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0)
     ap.add_argument("--out", default="/tmp/rodpump-finetune")
     a = ap.parse_args(argv)
 
@@ -136,4 +137,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_script(main))

@@ -1,8 +1,10 @@
 """Realism of the simulated surface cards against real field cards, and the sim-trained
 card model's score on them.
 
-    # the shipped card model on the dev cards (+ 60 simulated wells for the statistics)
+    # the shipped card model on the dev cards (+ 60 simulated wells for the statistics;
+    # --sim-wells 0: no simulation, the real cards' statistics and the score only)
     PYTHONPATH=src nice -n 10 python bench/field_realism.py [--model builtin:card]
+        [--sim-wells N]
 
     # the calibration loop: N wells simulated with the CURRENT physics, population and
     # measurement chain, a card model trained on them as the shipped one is, scored
@@ -38,7 +40,6 @@ measured without simulating again).  About 300 wells take ~6-9 min on 2 shared c
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import sys
@@ -47,6 +48,8 @@ from collections import Counter, defaultdict
 from pathlib import Path
 
 import numpy as np
+
+from rodpump.cli import int_in, run_script, script_parser
 
 ROOT = Path(__file__).resolve().parents[1]
 #: the answer recorded for a card the input checks refuse (counted wrong)
@@ -167,7 +170,7 @@ def score(model, real):
             ok.append(True)
         except ParameterError:  # the input checks refuse it (e.g. a card that does not close)
             ok.append(False)
-    d = iter(diagnose_rows(model, np.asarray(rows)))
+    d = iter(diagnose_rows(model, np.asarray(rows)) if rows else [])  # all refused: none
     forced, abst = [], []
     for k in ok:
         r = next(d) if k else None
@@ -246,22 +249,24 @@ def overlay_figures(real, sim, states, out):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = script_parser(description=__doc__.splitlines()[0])
     ap.add_argument("--cards", help="the .ts file of real cards (default: "
                     "../shared/field-cards/k5-dev.ts)")
     ap.add_argument("--model", default="builtin:card", help="card model to score (file or "
                     "builtin:NAME); ignored with --quick")
-    ap.add_argument("--quick", type=int, default=0, help="N wells: simulate, train, score")
-    ap.add_argument("--classes", type=int, default=9, choices=(9, 12))
-    ap.add_argument("--seed", type=int, default=5)
-    ap.add_argument("--per-well", type=int, default=4)
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--sim-wells", type=int, default=60, help="wells simulated for the "
-                    "statistics when scoring a given model")
+    ap.add_argument("--quick", type=int_in(0, 100000), default=0,
+                    help="N wells: simulate, train, score (default 0: score --model)")
+    ap.add_argument("--classes", type=int_in(9, 12), default=9, choices=(9, 12))
+    ap.add_argument("--seed", type=int_in(0, 2**32 - 1), default=5)
+    ap.add_argument("--per-well", type=int_in(1, 1000), default=4)
+    ap.add_argument("--workers", type=int_in(1, 1024), default=2)
+    ap.add_argument("--sim-wells", type=int_in(0, 100000), default=60, help="wells simulated "
+                    "for the statistics when scoring a given model (default 60; 0: score the "
+                    "model only, no simulated statistics)")
     ap.add_argument("--data", help="an existing generated set (instead of simulating)")
     ap.add_argument("--remeasure", action="store_true", help="measure the set's true "
                     "curves again with the current sensor model")
-    ap.add_argument("--augment", type=int, default=3)
+    ap.add_argument("--augment", type=int_in(1, 20), default=3)
     ap.add_argument("--no-figures", action="store_true")
     ap.add_argument("--markdown", action="store_true", help="also print the medians as a "
                     "markdown table (real / simulated)")
@@ -273,6 +278,8 @@ def main(argv=None):
         return 0
     from rodpump.diagnosis import data as D
     from rodpump.diagnosis.api import resolve_model
+    from rodpump.errors import ParameterError
+    from rodpump.io import make_output_folder
     from rodpump.states.realism import (
         FIELD_LABELS,
         NINE_STATES,
@@ -282,17 +289,31 @@ def main(argv=None):
         summarize,
     )
 
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
-    real = [(FIELD_LABELS[lab], x, F) for x, F, lab in read_ts(path)]
+    if a.remeasure and not (a.data or a.quick or a.sim_wells):
+        raise ParameterError("--remeasure with --sim-wells 0 has no simulated set to measure "
+                             "again: give --data DIR or --sim-wells N (N >= 1)")
+    out = make_output_folder(a.out, "--out")
+    cards = read_ts(path)
+    unknown = sorted({lab for _, _, lab in cards} - set(FIELD_LABELS))
+    if unknown:
+        raise ParameterError(f"--cards = {str(path)!r}: unknown label(s) "
+                             f"{', '.join(map(repr, unknown[:5]))}; the labels are "
+                             f"{', '.join(FIELD_LABELS)}")
+    real = [(FIELD_LABELS[lab], x, F) for x, F, lab in cards]
+    if not real:
+        raise ParameterError(f"--cards = {str(path)!r} holds no cards (a .ts file: header "
+                             f"lines, @data, then one card a line)")
     log(f"{len(real)} real cards from {path}")
     states = NINE_STATES if a.classes == 9 else TWELVE_STATES
     t_start = time.time()
     if a.data:
         data = Path(a.data)
-    else:
+    elif a.quick or a.sim_wells:
         data = simulated_set(a, states if a.quick else TWELVE_STATES, out)
-    samples = D.load_samples(data)
+    else:
+        data = None  # --sim-wells 0: the model's score only
+        log("--sim-wells 0: no simulated set, the real cards' statistics and the score only")
+    samples = D.load_samples(data) if data is not None else []
     if a.remeasure:
         log("measuring every sample again with the current sensor model")
         samples = remeasured(samples, a.seed)
@@ -318,9 +339,11 @@ def main(argv=None):
     rst = stats_by_state(real)
     sst = stats_by_state(sim)
 
-    report = {"cards": str(path), "model": label, "sim_set": str(data),
+    report = {"cards": str(path), "model": label,
+              "sim_set": None if data is None else str(data),
               "remeasured": bool(a.remeasure), "stats": {}, "n_real": len(real)}
-    print(f"\n== card-shape statistics, median [IQR]: real | simulated ({data.name}) ==")
+    print("\n== card-shape statistics, median [IQR]: real | simulated "
+          f"({'none: --sim-wells 0' if data is None else data.name}) ==")
     for st in TWELVE_STATES:
         print(f"\n{st}: {len(rst[st])} real, {len(sst.get(st, []))} simulated")
         report["stats"][st] = {}
@@ -329,7 +352,7 @@ def main(argv=None):
             s = summarize([d[k] for d in sst.get(st, [])])
             report["stats"][st][k] = {"real": r, "sim": s}
             print(f"  {k:<17} {r[0]:7.3f} [{r[1]:6.3f},{r[2]:6.3f}] | "
-                  f"{s[0]:7.3f} [{s[1]:6.3f},{s[2]:6.3f}]")
+                  + ("-" if data is None else f"{s[0]:7.3f} [{s[1]:6.3f},{s[2]:6.3f}]"))
 
     if a.markdown:
         print("\n" + markdown_table(report["stats"]))
@@ -386,4 +409,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_script(main))

@@ -11,22 +11,24 @@ of the nine common states a well).  The Parquet file is what ``rodpump diagnose 
 
 from __future__ import annotations
 
-import argparse
 import math
+import sys
 
+from rodpump.cli import check_out_file_writable, int_in, run_script, script_parser
 from rodpump.states.extra_wells import COMMON_STATES, RATE_HIGH, high_rate_samples, write_rows
 from rodpump.states.population import PRODUCTION_RANGE_M3D
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = script_parser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", required=True)
-    ap.add_argument("--wells", type=int, default=150)
-    ap.add_argument("--seed", type=int, default=51)
-    ap.add_argument("--start", type=int, default=0)
+    ap.add_argument("--wells", type=int_in(1, 100000), default=150)
+    ap.add_argument("--seed", type=int_in(0, 2**32 - 1), default=51)
+    ap.add_argument("--start", type=int_in(0, 100000), default=0)
     ap.add_argument("--rate", default=",".join(f"{v:g}" for v in RATE_HIGH))
-    ap.add_argument("--per-well", type=int, default=4)
+    ap.add_argument("--per-well", type=int_in(1, len(COMMON_STATES)), default=4)
     a = ap.parse_args(argv)
+    check_out_file_writable("--out", a.out)  # before the simulations, not after them
     lo_r, hi_r = PRODUCTION_RANGE_M3D
     try:
         lo, hi = (float(v) for v in a.rate.split(","))
@@ -43,4 +45,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_script(main))

@@ -21,7 +21,6 @@ the training set: docs/studies/known_well_validation.py.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -29,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rodpump.cli import int_in, run_script, script_parser
 from rodpump.diagnosis import known_well_training as K
 from rodpump.diagnosis.reference import UNCERTAINTY
 
@@ -38,7 +38,7 @@ def log(s):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = script_parser(description=__doc__.splitlines()[0])
     ap.add_argument("--train-dir", required=True)
     ap.add_argument("--test-dir")
     ap.add_argument("--cache", default="/tmp/known-well-cache")
@@ -48,13 +48,13 @@ def main(argv=None):
     ap.add_argument("--out", default="docs/diagnosis/known-well")
     ap.add_argument("--model-out")
     ap.add_argument("--model-level", default="nominal")
-    ap.add_argument("--max-wells", type=int)
+    ap.add_argument("--max-wells", type=int_in(1, 10_000_000))
     ap.add_argument("--signals", default="measured", help="measured (the wattmeter records, "
                     "default) or true (the simulator's curves)")
-    ap.add_argument("--augment", type=int, default=1, help="wattmeter realisations per "
+    ap.add_argument("--augment", type=int_in(1, 20), default=1, help="wattmeter realisations per "
                     "training sample (default 1: the set's own)")
-    ap.add_argument("--max-iter", type=int, default=150, help="gbm boosting iterations")
-    ap.add_argument("--train-draws", type=int, default=1, help="reference draws per training "
+    ap.add_argument("--max-iter", type=int_in(1, 100000), default=150, help="gbm boosting iterations")
+    ap.add_argument("--train-draws", type=int_in(1, 1000), default=1, help="reference draws per training "
                     "well for the uncertain levels (default 1)")
     ap.add_argument("--groups", help="feature groups (default: all of KNOWN_WELL_GROUPS)")
     a = ap.parse_args(argv)
@@ -62,6 +62,11 @@ def main(argv=None):
     grid = K.grid(a.kind, a.max_iter)
     gkw = {"groups": tuple(a.groups.split(","))} if a.groups else {}
     steps = set(a.steps.split(","))
+    from rodpump.dataset import read_manifest
+
+    for d in (a.train_dir, a.test_dir):
+        if d is not None:
+            read_manifest(Path(d))  # a generated set: one line, not a traceback later
     from rodpump.diagnosis.evaluate import confusion_png, evaluate_model, metrics
     from rodpump.diagnosis.features_known_well import known_well_rows
     from rodpump.io import write_json
@@ -121,4 +126,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_script(main))

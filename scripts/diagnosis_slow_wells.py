@@ -12,9 +12,10 @@ Parquet file is what ``rodpump diagnose train --extra-data`` reads
 
 from __future__ import annotations
 
-import argparse
 import math
+import sys
 
+from rodpump.cli import check_out_file_writable, float_in, int_in, run_script, script_parser
 from rodpump.states.extra_wells import (
     COMMON_STATES,
     DAMPING_SLOW,
@@ -36,16 +37,17 @@ def _pair(ap, name, text, lo_max=1e9):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = script_parser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", required=True)
-    ap.add_argument("--wells", type=int, default=200)
-    ap.add_argument("--seed", type=int, default=41)
-    ap.add_argument("--start", type=int, default=0)
+    ap.add_argument("--wells", type=int_in(1, 100000), default=200)
+    ap.add_argument("--seed", type=int_in(0, 2**32 - 1), default=41)
+    ap.add_argument("--start", type=int_in(0, 100000), default=0)
     ap.add_argument("--nn0", default=",".join(map(str, NN0_SLOW)))
     ap.add_argument("--damping", default=",".join(map(str, DAMPING_SLOW)))
-    ap.add_argument("--per-well", type=int, default=4)
-    ap.add_argument("--min-spm", type=float, default=MIN_SPM_SLOW)
+    ap.add_argument("--per-well", type=int_in(1, len(COMMON_STATES)), default=4)
+    ap.add_argument("--min-spm", type=float_in(0, 60, "1/min", lo_open=True), default=MIN_SPM_SLOW)
     a = ap.parse_args(argv)
+    check_out_file_writable("--out", a.out)  # before the simulations, not after them
     nn0 = _pair(ap, "--nn0", a.nn0, 1.0)
     damping = _pair(ap, "--damping", a.damping, 5.0)
     if not 1 <= a.per_well <= len(COMMON_STATES):
@@ -59,4 +61,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_script(main))

@@ -12,19 +12,21 @@ such wells: docs/studies/wide_units.py.
 
 from __future__ import annotations
 
-import argparse
+import sys
 
+from rodpump.cli import check_out_file_writable, int_in, run_script, script_parser
 from rodpump.states.extra_wells import COMMON_STATES, wide_samples, write_rows
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = script_parser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", required=True)
-    ap.add_argument("--wells", type=int, default=450)
-    ap.add_argument("--seed", type=int, default=41)
-    ap.add_argument("--per-well", type=int, default=4)
-    ap.add_argument("--start", type=int, default=0)
+    ap.add_argument("--wells", type=int_in(1, 100000), default=450)
+    ap.add_argument("--seed", type=int_in(0, 2**32 - 1), default=41)
+    ap.add_argument("--per-well", type=int_in(1, len(COMMON_STATES)), default=4)
+    ap.add_argument("--start", type=int_in(0, 100000), default=0)
     a = ap.parse_args(argv)
+    check_out_file_writable("--out", a.out)  # before the simulations, not after them
     if a.wells < 1 or not 1 <= a.per_well <= len(COMMON_STATES):
         ap.error(f"--wells = {a.wells} (>= 1), --per-well = {a.per_well} (1-9)")
     rows, failed = wide_samples(a.wells, a.seed, a.per_well, a.start)
@@ -32,4 +34,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_script(main))

@@ -25,27 +25,29 @@ quantization and bandwidth, position sensor, seeded) and write it
 
 from __future__ import annotations
 
-import argparse
+import sys
 from pathlib import Path
 
 import numpy as np
+
+from rodpump.cli import int_in, run_script, script_parser
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = script_parser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "examples"))
-    ap.add_argument("--seed", type=int, default=3)
-    ap.add_argument("--points", type=int, default=144)
+    ap.add_argument("--seed", type=int_in(0, 2**32 - 1), default=3)
+    ap.add_argument("--points", type=int_in(16, 4096), default=144)
     a = ap.parse_args(argv)
     from rodpump.config import resolve_params
-    from rodpump.io import atomic_write_text
+    from rodpump.io import atomic_write_text, make_output_folder
     from rodpump.simulator.simulation import simulate
     from rodpump.states.measurement import measure_card
     from rodpump.units import to_field
 
-    out = Path(a.out)
+    out = make_output_folder(a.out, "--out")  # before the simulation, not after it
     p = resolve_params(None, str(ROOT / "examples" / "my-well.toml"), [])
     r = simulate(p)
     c = r.last_cycle
@@ -94,4 +96,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(run_script(main))

@@ -74,13 +74,14 @@ stopped (same seed, same n).  Runs under ``nice`` are recommended on a shared ma
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+from rodpump.cli import float_in, int_in, run_script, script_parser
 
 ROOT = Path(__file__).resolve().parents[1]
 NAMES = ["heldout-power", "heldout-power-all", "heldout-power-all-common", "heldout-card",
@@ -104,13 +105,13 @@ def run(args):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--n-train", type=int, default=5000, help="samples of the training set")
-    ap.add_argument("--n-test", type=int, default=1000, help="samples of the held-out set")
-    ap.add_argument("--seed", type=int, default=9, help="seed of the training set (the "
+    ap = script_parser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n-train", type=int_in(1, 10_000_000), default=5000, help="samples of the training set")
+    ap.add_argument("--n-test", type=int_in(1, 10_000_000), default=1000, help="samples of the held-out set")
+    ap.add_argument("--seed", type=int_in(0, 2**32 - 2), default=9, help="seed of the training set (the "
                     "held-out set uses seed + 1)")
-    ap.add_argument("--per-well", type=int, default=4)
-    ap.add_argument("--augment-power", type=int, default=3, help="field measurements per "
+    ap.add_argument("--per-well", type=int_in(1, 1000), default=4)
+    ap.add_argument("--augment-power", type=int_in(1, 20), default=3, help="field measurements per "
                     "sample for the power models")
     ap.add_argument("--power-kind", default="cnn", help="the shipped power model: cnn "
                     "(default; needs PyTorch to train) or svm; the other one (svm or none) is "
@@ -119,28 +120,28 @@ def main():
                     "model's training labels: pump (--merge-states pump: every state's samples "
                     "as the common state the pump is in; default) or none (the nine states' "
                     "own samples)")
-    ap.add_argument("--epochs", type=int, default=40, help="CNN training epochs")
+    ap.add_argument("--epochs", type=int_in(2, 500), default=40, help="CNN training epochs")
     ap.add_argument("--no-baseline", action="store_true", help="skip the SVM baseline")
-    ap.add_argument("--augment-card", type=int, default=3, help="field measurements per "
+    ap.add_argument("--augment-card", type=int_in(1, 20), default=3, help="field measurements per "
                     "sample for the card model")
-    ap.add_argument("--min-coverage", type=float, default=0.95,
+    ap.add_argument("--min-coverage", type=float_in(0, 1), default=0.95,
                     help="the models answer at least this share (abstention)")
-    ap.add_argument("--min-coverage-card", type=float, default=0.98,
+    ap.add_argument("--min-coverage-card", type=float_in(0, 1), default=0.98,
                     help="the same for the card model")
-    ap.add_argument("--card-fast-wells", type=int, default=200, help="near-resonant wells "
+    ap.add_argument("--card-fast-wells", type=int_in(0, 100000), default=200, help="near-resonant wells "
                     "(scripts/diagnosis_fast_wells.py, seed 31) added to the card model's "
                     "training set (0: none)")
-    ap.add_argument("--power-wide-units", type=int, default=0, help="wells on pumping "
+    ap.add_argument("--power-wide-units", type=int_in(0, 100000), default=0, help="wells on pumping "
                     "units of other proportions (scripts/diagnosis_wide_units.py, seed 41) "
                     "added to both power CNNs' training sets (default 0: none, as shipped)")
-    ap.add_argument("--card-high-rate-wells", type=int, default=150, help="high-rate wells "
+    ap.add_argument("--card-high-rate-wells", type=int_in(0, 100000), default=150, help="high-rate wells "
                     "(pump sized for 80-300 m^3/d) the card models are also trained on "
                     "(scripts/diagnosis_high_rate_wells.py, seed 51); 0: none")
-    ap.add_argument("--card-slow-wells", type=int, default=150, help="slow, well-damped "
+    ap.add_argument("--card-slow-wells", type=int_in(0, 100000), default=150, help="slow, well-damped "
                     "wells (scripts/diagnosis_slow_wells.py, seed 41: N/N_0 0.03-0.12, Gibbs "
                     "damping 0.3-0.8, 4 states a well) added to the card model's training set "
                     "(0: none)")
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--workers", type=int_in(1, 1024), default=2)
     ap.add_argument("--workdir", default="/tmp/rodpump-builtin")
     ap.add_argument("--train-dir", help="use this existing training set instead of step 1")
     ap.add_argument("--test-dir", help="use this existing held-out set instead of step 2")
@@ -347,4 +348,4 @@ def write_heldout_table(md, docs) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_script(main))

@@ -25,13 +25,14 @@ kind.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+
+from rodpump.cli import check_out_file_writable, int_in, run_script, script_parser
 
 ROOT = Path(__file__).resolve().parents[1]
 #: states whose pump card the pump-card model knows (scripts/train_pump_card_model.py)
@@ -159,13 +160,19 @@ def end_to_end(p_pump, d, thr=0.5):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = script_parser(description=__doc__.splitlines()[0])
     ap.add_argument("--train-dir", required=True)
     ap.add_argument("--test-dir", required=True)
     ap.add_argument("--out", default=str(ROOT / "src/rodpump/diagnosis/models/card_kind.json.gz"))
     ap.add_argument("--report", default=str(ROOT / "docs/diagnosis/card_kind.json"))
-    ap.add_argument("--seed", type=int, default=9)
+    ap.add_argument("--seed", type=int_in(0, 2**32 - 1), default=9)
     args = ap.parse_args(argv)
+    from rodpump.dataset import read_manifest
+
+    for opt in ("--out", "--report"):  # before the training, not after it
+        check_out_file_writable(opt, getattr(args, opt[2:]))
+    read_manifest(Path(args.train_dir))  # a generated set
+    read_manifest(Path(args.test_dir))  # a generated set
 
     from rodpump import __version__
     from rodpump.diagnosis.card_kind import GROUPS, LEVEL_NAMES, kind_feature_names, kind_features
@@ -236,4 +243,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_script(main))

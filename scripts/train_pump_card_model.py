@@ -43,13 +43,14 @@ out-of-fold probabilities) applied to *pump* cards instead of surface cards.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+
+from rodpump.cli import check_out_file_writable, float_in, int_in, run_script, script_parser
 
 ROOT = Path(__file__).resolve().parents[1]
 PUMP_STATES = ("normal", "fluid_pound", "gas_interference", "gas_lock", "hitting_top",
@@ -91,15 +92,20 @@ def _analysed_pump_cards(df):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = script_parser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", required=True, help="rodpump.dataset folder")
     ap.add_argument("--out", default=str(ROOT / "src/rodpump/analysis/models/pump_card.json.gz"))
     ap.add_argument("--report", default=str(ROOT / "docs/analysis/pump-card-model.json"))
-    ap.add_argument("--test-fraction", type=float, default=0.25)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--min-coverage", type=float, default=0.0, help="the abstention answers "
+    ap.add_argument("--test-fraction", type=float_in(0, 1, lo_open=True, hi_open=True), default=0.25)
+    ap.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0)
+    ap.add_argument("--min-coverage", type=float_in(0, 1), default=0.0, help="the abstention answers "
                     "at least this share of the out-of-fold cards (the shipped model: 0.95)")
     args = ap.parse_args(argv)
+    from rodpump.dataset import read_manifest
+
+    for opt in ("--out", "--report"):  # before the training, not after it
+        check_out_file_writable(opt, getattr(args, opt[2:]))
+    read_manifest(Path(args.data))  # a generated set
 
     from rodpump.analysis.diagnose import mid_upstroke_start
     from rodpump.dataset import load
@@ -221,4 +227,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_script(main))

@@ -212,16 +212,17 @@ class Number:
 
     def __init__(self, integer: bool, lo=None, hi=None, unit: str = "", *,
                  lo_open: bool = False, hi_open: bool = False, or_inf: bool = False,
-                 name: str = "value", choices=None):
+                 name: str = "value", choices=None, dimension: str | None = None):
         self.integer, self.lo, self.hi, self.unit = integer, lo, hi, unit
         self.lo_open, self.hi_open, self.or_inf = lo_open, hi_open, or_inf
-        self.name, self.choices = name, choices
+        self.name, self.choices, self.dimension = name, choices, dimension
         self.__name__ = "integer" if integer else "number"  # argparse's fallback wording
 
     def named(self, name: str, choices=None) -> Number:
         """This range for option ``name`` (with ``choices``, their list is the message)."""
         return Number(self.integer, self.lo, self.hi, self.unit, lo_open=self.lo_open,
-                      hi_open=self.hi_open, or_inf=self.or_inf, name=name, choices=choices)
+                      hi_open=self.hi_open, or_inf=self.or_inf, name=name, choices=choices,
+                      dimension=self.dimension)
 
     @property
     def allowed(self) -> str:
@@ -247,10 +248,13 @@ class Number:
                 except ValueError:
                     value = text  # check_int refuses it, naming the range
                 return check_int(self.name, value, self.lo, self.hi)
-            try:
-                value = float(text)
-            except ValueError:
-                raise not_in_range(self.name, text, "a number", self.allowed) from None
+            if self.dimension is not None:
+                value = read_quantity(self.name, text, self.dimension, self.allowed)
+            else:
+                try:
+                    value = float(text)
+                except ValueError:
+                    raise not_in_range(self.name, text, "a number", self.allowed) from None
             if self.or_inf and value == math.inf:
                 return value
             return check_range(self.name, value, self.lo, self.hi, unit=self.unit,
@@ -270,6 +274,33 @@ def float_in(lo: float | None, hi: float | None, unit: str = "", *, lo_open: boo
     unbounded side; ``lo_open``/``hi_open``: the bound itself is excluded; ``or_inf``: also
     ``inf``)."""
     return Number(False, lo, hi, unit, lo_open=lo_open, hi_open=hi_open, or_inf=or_inf)
+
+
+def quantity_in(lo: float | None, hi: float | None, dimension: str, *, lo_open: bool = False,
+                hi_open: bool = False) -> Number:
+    """argparse ``type=`` of a quantity option: a number in SI ``dimension`` (``"Nm"``,
+    ``"m"``, ...) or a ``'<number> <unit>'`` string (``'456 kin-lb'``), read by
+    :func:`rodpump.units.parse_quantity`; the value in SI in [lo, hi] ``dimension``."""
+    return Number(False, lo, hi, dimension, lo_open=lo_open, hi_open=hi_open,
+                  dimension=dimension)
+
+
+def read_quantity(name: str, text: str, dimension: str, allowed: str) -> float:
+    """``text`` in SI ``dimension``; text that is neither a number nor a quantity names
+    ``allowed`` (a wrong or unknown unit keeps parse_quantity's message, which lists the
+    units)."""
+    from rodpump.errors import not_in_range
+    from rodpump.units import parse_quantity
+
+    try:
+        return parse_quantity(text, name, dimension)
+    except ParameterError as e:
+        if "is not a finite number" in str(e):
+            raise not_in_range(name, text, "a finite number", allowed) from None
+        if "is not a number" in str(e):
+            raise not_in_range(name, text, "a number or a '<number> <unit>' string",
+                               allowed) from None
+        raise
 
 
 class _Parser(argparse.ArgumentParser):
@@ -303,6 +334,31 @@ class _Parser(argparse.ArgumentParser):
                                                 for n in head[len("argument "):].split("/")):
             message = rest
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def script_parser(description: str | None = None) -> argparse.ArgumentParser:
+    """The parser of a ``bench/`` or ``scripts/`` entry point: the commands' one-line errors
+    (exit 2) and their rule that every number option states its range (:func:`int_in`,
+    :func:`float_in`).  Run its ``main`` with :func:`run_script`."""
+    return _Parser(description=description)
+
+
+def run_script(main, argv: list[str] | None = None) -> int:
+    """Exit status of a ``bench/`` or ``scripts/`` entry point ``main(argv)``: a
+    :class:`ParameterError` (bad input found after parsing: a missing or unreadable file, a
+    value the library refuses) is one line ``PROG: error: ...`` and status 2, as for the
+    commands, not a traceback."""
+    import os
+
+    prog = os.path.basename(sys.argv[0]) or "script"
+    try:
+        return (main() if argv is None else main(argv)) or 0
+    except ParameterError as e:
+        print(f"{prog}: error: {_one_line(e)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
 
 
 def build_parser() -> argparse.ArgumentParser:
