@@ -304,3 +304,43 @@ def test_analyze_refuses_an_empty_preset_like_simulate(tmp_path, monkeypatch):
         assert rc == 2 and len(err) == 1, (cmd, err)
         assert "preset = '' is not a built-in preset" in err[0], err
     assert not (tmp_path / "a").exists() and not (tmp_path / "s").exists()
+
+
+@pytest.mark.parametrize("argv, line", [
+    (["energy", "counterbalance", "--out", "o", "--gearbox-rating", "abc"],
+     "--gearbox-rating = 'abc' is not a number or a '<number> <unit>' string in the allowed "
+     "range [1, 1e+07] Nm"),
+    (["energy", "advise", "--out", "o", "--gearbox-rating", "-36 kNm"],
+     "--gearbox-rating = -36000 Nm is outside the allowed range [1, 1e+07] Nm"),
+    (["fleet", "--db", "f.sqlite", "add-well", "W1", "--gearbox-rating", "abc"],
+     "--gearbox-rating = 'abc' is not a number or a '<number> <unit>' string in the allowed "
+     "range (0, 1e+07] Nm"),
+    (["energy", "counterbalance", "--out", "o", "--cbe", "0 lb"],
+     "--cbe = 0 N is outside the allowed range (0, 1e+07] N"),
+    (["energy", "flux-map", "--out", "o", "--max-torque", "3 furlong"],
+     "--max-torque = '3 furlong': unknown unit 'furlong'"),
+])
+def test_a_quantity_option_names_its_allowed_range(argv, line, tmp_path, monkeypatch):
+    """A quantity option ('456 kin-lb' or a number in SI) is refused at parsing, in one line
+    with the range (it was "is not a number or a '<number> <unit>' string" alone, or the
+    library's name gearbox_rating_Nm for a value out of range)."""
+    rc, _, err = _run(argv, monkeypatch, tmp_path)
+    assert rc == 2 and len(err) == 1 and line in err[0], err
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("opt, value, line", [
+    ("--fluid-level", "abc", "--fluid-level = 'abc' is not a number or a '<number> <unit>' "
+                             "string in the allowed range [0, 1140] m (pump depth)"),
+    ("--pull-rod-diameter", "abc", "--pull-rod-diameter = 'abc' is not a number or a "
+                                   "'<number> <unit>' string in the allowed range 0 or "
+                                   "[0.005, 0.06] m"),
+    ("--pull-rod-diameter", "3 in", "--pull-rod-diameter = '3 in' is outside the allowed "
+                                    "range 0 or [0.005, 0.06] m"),
+])
+def test_analyze_quantity_options_name_their_range(opt, value, line, tmp_path, monkeypatch):
+    argv = ["analyze", _card(tmp_path / "c.csv"), "--spm", "8", "--out", "o", opt, value]
+    if opt == "--fluid-level":
+        argv += ["--damping", "match"]
+    rc, _, err = _run(argv, monkeypatch, tmp_path)
+    assert rc == 2 and len(err) == 1 and line in err[0], err

@@ -133,7 +133,7 @@ def test_cli_optimize_flux_and_counterbalance(tmp_path):
     (["flux-map", "--torques", "1"], "--torques"),
     (["flux-map", "--max-torque", "-3"], "--max-torque"),
     (["flux-map", "--min-speed", "0"], "--min-speed"),
-    (["counterbalance", "--cbe", "-5 lb"], "counterbalance_effect_N"),
+    (["counterbalance", "--cbe", "-5 lb"], "--cbe = -22.2411 N is outside the allowed range (0, 1e+07] N"),
     (["counterbalance", "--cbe", "5 m"], "--cbe"),
     (["counterbalance", "--radii", "1.0,2.0"], "--radii"),
     (["counterbalance", "--max-moment", "1 kNm", "--cbe", "1 kN"], "--cbe"),

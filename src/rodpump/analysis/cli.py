@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rodpump.cli import float_in, int_in
+from rodpump.cli import float_in, int_in, read_quantity
 from rodpump.errors import ParameterError
 
 
@@ -249,10 +249,12 @@ def _cmd_analyze(args) -> int:
 
     p, opts = load_well(args.preset, args.params, args.set)
     if getattr(args, "pull_rod_diameter", None) is not None:
-        from rodpump.units import parse_quantity
-
-        opts = dataclasses.replace(opts, pull_rod_diameter_m=parse_quantity(
-            args.pull_rod_diameter, "--pull-rod-diameter", "m"))
+        allowed = "0 or [0.005, 0.06] m"
+        d = read_quantity("--pull-rod-diameter", args.pull_rod_diameter, "m", allowed)
+        if d != 0.0 and not 0.005 <= d <= 0.06:
+            raise ParameterError(f"--pull-rod-diameter = {args.pull_rod_diameter!r} is outside "
+                                 f"the allowed range {allowed} (0: the buoyant convention)")
+        opts = dataclasses.replace(opts, pull_rod_diameter_m=d)
     if getattr(args, "fillage_definition", None):
         opts = dataclasses.replace(opts, fillage_definition=args.fillage_definition)
     is_dyn = str(args.card).lower().endswith(".dyn")
@@ -284,12 +286,11 @@ def _cmd_analyze(args) -> int:
         raise ParameterError(f"--fluid-level = {args.fluid_level!r} is used by --damping match "
                              f"only; add --damping match or leave --fluid-level out")
     if args.fluid_level is not None:
-        from rodpump.units import parse_quantity
-
-        level = parse_quantity(args.fluid_level, "--fluid-level", "m")
+        allowed = f"[0, {p.wellbore.pump_depth_m:g}] m (pump depth)"
+        level = read_quantity("--fluid-level", args.fluid_level, "m", allowed)
         if not (math.isfinite(level) and 0.0 <= level <= p.wellbore.pump_depth_m):
             raise ParameterError(f"--fluid-level = {args.fluid_level!r} is outside the allowed "
-                                 f"range [0, {p.wellbore.pump_depth_m:g}] m (pump depth)")
+                                 f"range {allowed}")
     res = analyze_card(card.position_m, card.load_N, p, args.method, period_s=per,
                        t_s=card.t_s, damping=damping, n_harmonics=args.harmonics,
                        n_time=args.fd_points, options=opts, fluid_level_m=level)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rodpump.cli import float_in, int_in
+from rodpump.cli import float_in, int_in, quantity_in
 from rodpump.errors import ParameterError
 
 SEED_TABLE_10 = {"energy_rated_flux_J": 65078.0, "energy_optimal_trajectory_J": 64123.0,
@@ -365,11 +365,7 @@ def _cmd_flux_map(args) -> int:
     lim = DriveLimits.for_motor(mp, min_flux_fraction=frac)
     w_base = 2 * math.pi * mp.rated_frequency_Hz / mp.pole_pairs
     un = _units(args)
-    t_hi = args.max_torque
-    if t_hi is not None:
-        from rodpump.units import parse_quantity
-
-        t_hi = parse_quantity(t_hi, "--max-torque", "Nm")
+    t_hi = args.max_torque  # Nm (quantity_in)
     if t_hi is None:
         from rodpump.simulator.motor import rated_point
 
@@ -474,10 +470,10 @@ def _cmd_counterbalance(args) -> int:
         raise ParameterError("--cbe and --max-moment both given: give at most one (each sets "
                              "the counterweight radius)")
     if args.cbe is not None:
-        R = radius_for_counterbalance_effect(p, parse_quantity(args.cbe, "--cbe", "N"))
+        R = radius_for_counterbalance_effect(p, args.cbe)  # N (quantity_in)
         p = replace(p, masses=replace(p.masses, counterweight_radius_m=R))
     if args.max_moment is not None:
-        R = radius_for_max_moment(p, parse_quantity(args.max_moment, "--max-moment", "Nm"))
+        R = radius_for_max_moment(p, args.max_moment)  # Nm (quantity_in)
         p = replace(p, masses=replace(p.masses, counterweight_radius_m=R))
     radii = None
     if args.radii is not None:
@@ -488,8 +484,7 @@ def _cmd_counterbalance(args) -> int:
         if len(set(radii)) < 3:
             raise ParameterError(f"--radii = {args.radii!r}: give at least 3 different radii")
     out = _outdir(args.out)
-    rating = None if args.gearbox_rating is None else \
-        parse_quantity(args.gearbox_rating, "--gearbox-rating", "Nm")
+    rating = args.gearbox_rating  # Nm (quantity_in)
     st = counterbalance_study(p, radii=radii, n_points=args.points, span=args.span,
                               criterion=args.criterion, min_saving_percent=args.min_saving,
                               gearbox_rating_Nm=rating, progress=_log(args))
@@ -724,7 +719,7 @@ def _cmd_advise(args) -> int:
     from rodpump.config import params_to_toml
     from rodpump.energy.advise import advise
     from rodpump.io import atomic_open, atomic_write_text, write_json
-    from rodpump.units import parse_quantity, table_in, to_field
+    from rodpump.units import table_in, to_field
 
     p = _params(args)
     if args.state:
@@ -734,8 +729,7 @@ def _cmd_advise(args) -> int:
         # it runs today; the levers then change the speed etc. of that well
         p = apply_states(p, args.state)
     price = args.price_per_kWh
-    rating = None if args.gearbox_rating is None else \
-        parse_quantity(args.gearbox_rating, "--gearbox-rating", "Nm")
+    rating = args.gearbox_rating  # Nm (quantity_in)
     tol = args.tolerance / 100.0
     levers = None if args.levers is None else [x.strip() for x in args.levers.split(",")
                                                 if x.strip()]
@@ -860,7 +854,7 @@ def add_commands(sub, well_args) -> None:
     common(sp)
     sp.add_argument("--torques", type=int_in(2, 2000), default=60, help="torque points (default 60)")
     sp.add_argument("--speeds", type=int_in(2, 2000), default=40, help="speed points (default 40)")
-    sp.add_argument("--max-torque", default=None,
+    sp.add_argument("--max-torque", type=quantity_in(1e-3, 1e6, "Nm"), default=None,
                     help="largest motor torque, e.g. 300 (Nm) or '220 ft-lb' (default 1.5 x "
                          "rated torque)")
     sp.add_argument("--min-speed", type=float_in(0.01, 1), default=0.1,
@@ -880,15 +874,17 @@ def add_commands(sub, well_args) -> None:
     sp.add_argument("--min-saving", type=float_in(0, 50, "%"), default=1.0,
                     help="below this saving [%%] the counterweight is not worth moving, unless "
                          "the move lowers the peak torque by 5 %% (default 1)")
-    sp.add_argument("--gearbox-rating", default=None,
+    sp.add_argument("--gearbox-rating", type=quantity_in(1.0, 1e7, "Nm"), default=None,
                     help="peak-torque guard, e.g. '456 kin-lb' (default: today's peak torque)")
     sp.add_argument("--span", type=float_in(0.01, 0.9), default=0.35,
                     help="sweep +-span around the Gibbs estimate, relative (default 0.35)")
     sp.add_argument("--radii", help="explicit radii, e.g. 1.0,1.1,1.2 or '40 in,45 in,50 in'")
-    sp.add_argument("--cbe", help="present counterbalance effect at the polished rod, e.g. "
-                                  "'11500 lb' or '52 kN' (sets the counterweight radius)")
-    sp.add_argument("--max-moment", help="present maximum counterbalance moment, e.g. "
-                                         "'55 kNm' or '480 kin-lb' (sets the radius)")
+    sp.add_argument("--cbe", type=quantity_in(0, 1e7, "N", lo_open=True),
+                    help="present counterbalance effect at the polished rod, e.g. "
+                         "'11500 lb' or '52 kN' (sets the counterweight radius)")
+    sp.add_argument("--max-moment", type=quantity_in(0, 1e7, "Nm", lo_open=True),
+                    help="present maximum counterbalance moment, e.g. "
+                         "'55 kNm' or '480 kin-lb' (sets the radius)")
     sp.set_defaults(func=_cmd_counterbalance)
 
     sp = esub.add_parser("speed-profile",
@@ -920,7 +916,7 @@ def add_commands(sub, well_args) -> None:
                          "max: most production, then least energy")
     sp.add_argument("--tolerance", type=float_in(0, 20, "%"), default=2.0,
                     help="production loss allowed at held production [%%] (default 2)")
-    sp.add_argument("--gearbox-rating", default=None,
+    sp.add_argument("--gearbox-rating", type=quantity_in(1.0, 1e7, "Nm"), default=None,
                     help="gear reducer rating, e.g. '320 kin-lb' or '36 kNm' (default: "
                          "today's peak torque is the limit)")
     sp.add_argument("--min-saving", type=float_in(0, 50, "%"), default=1.0,

@@ -8,7 +8,7 @@ import os
 import sys
 import time
 
-from rodpump.cli import float_in, int_in
+from rodpump.cli import float_in, int_in, quantity_in
 from rodpump.errors import ParameterError
 
 DEFAULT_DB = "fleet.sqlite"
@@ -30,12 +30,10 @@ def _store(args, must_exist: bool = False):
 
 def _cmd_add_well(args) -> int:
     from rodpump.config import params_to_toml, resolve_params
-    from rodpump.units import parse_quantity
 
     given = args.preset is not None or args.params is not None or bool(args.set)
     p = resolve_params(args.preset, args.params, args.set) if given else None
-    rating = None if args.gearbox_rating is None else parse_quantity(
-        args.gearbox_rating, "--gearbox-rating", "Nm")
+    rating = args.gearbox_rating  # Nm (quantity_in)
     with _store(args) as st:
         st.add_well(args.well, None if p is None else params_to_toml(p), rating)
     print(f"well {args.well} registered in {args.db}"
@@ -240,8 +238,8 @@ def add_commands(sub, well_args) -> None:
     db(sp)
     sp.add_argument("well", help="well name")
     well_args(sp)
-    sp.add_argument("--gearbox-rating", default=None,
-                    help="gear reducer rating, e.g. '320 kin-lb' or '36 kNm'")
+    sp.add_argument("--gearbox-rating", type=quantity_in(0, 1e7, "Nm", lo_open=True),
+                    default=None, help="gear reducer rating, e.g. '320 kin-lb' or '36 kNm'")
     sp.set_defaults(func=_cmd_add_well, preset=None)
 
     sp = fsub.add_parser("ingest", help="store measured files (idempotent) and analyse them")
