@@ -1,7 +1,12 @@
 """Fit the card-kind test (surface or pump card?) shipped in src/rodpump/diagnosis/models/card_kind.json.gz.
 
-    PYTHONPATH=src python scripts/train_card_kind.py --train-dir /work/data/final-train \
-        --test-dir /work/data/final-test [--out src/rodpump/diagnosis/models/card_kind.json] \
+    # two generated sets of other wells (another seed), e.g. the training and held-out
+    # sets that scripts/train_builtin_models.py makes (steps 1-2) in its --workdir:
+    rodpump dataset generate --n 5000 --seed 9 --out /tmp/rodpump-builtin/train
+    rodpump dataset generate --n 1000 --seed 10 --out /tmp/rodpump-builtin/test
+    PYTHONPATH=src python scripts/train_card_kind.py --train-dir /tmp/rodpump-builtin/train \
+        --test-dir /tmp/rodpump-builtin/test \
+        [--out src/rodpump/diagnosis/models/card_kind.json.gz] \
         [--report docs/diagnosis/card_kind.json] [--seed 9]
 
 See :mod:`rodpump.diagnosis.card_kind` for the physics.  Cards of the TRAINING set, labelled

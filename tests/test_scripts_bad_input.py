@@ -3,6 +3,7 @@ and the allowed range (exit 2), as for the rodpump commands; never a traceback."
 
 from __future__ import annotations
 
+import ast
 import importlib.util
 import json
 import re
@@ -141,3 +142,12 @@ def test_field_realism_sim_wells_0_scores_the_model_only(tmp_path, monkeypatch, 
     assert rc == 0
     rep = json.loads((tmp_path / "o1" / "realism.json").read_text())
     assert rep["n_refused_nine"] == 1 and rep["accuracy_nine"] == 0.0
+
+
+@pytest.mark.parametrize("rel", [str(p.relative_to(ROOT)) for p in ENTRY_POINTS]
+                         + ["docs/studies/measured_layouts.py"])
+def test_the_usage_examples_name_paths_a_user_has(rel):
+    """A docstring's example runs for a user: sets they make (``rodpump dataset generate``)
+    or /tmp, not the developers' /work/data folders."""
+    doc = ast.get_docstring(ast.parse((ROOT / rel).read_text())) or ""
+    assert "/work/data" not in doc, rel

@@ -6,7 +6,8 @@ ISO date-times, sample numbers with a rate, per-phase powers ...), read back by
 ``rodpump.measured`` and diagnosed with the built-in models; each layout's answers are
 compared with the answers on the in-memory arrays, and scored against the labels.
 
-    python docs/studies/measured_layouts.py --data /work/data/dev-test --n 120 [--out DIR]
+    rodpump dataset generate --n 1000 --seed 10 --out /tmp/rodpump-builtin/test
+    python docs/studies/measured_layouts.py --data /tmp/rodpump-builtin/test --n 120 [--out DIR]
 
 Prints one row per layout: files read, answers identical to the arrays', accuracy on the
 states the model knows; writes ``measured_layouts.json`` to ``--out`` when given.
