@@ -222,6 +222,17 @@ def test_a_missing_command_is_named_by_its_choices(argv, names, tmp_path, monkey
     assert names in err[0] and "_cmd" not in err[0] and "required: cmd" not in err[0], err
 
 
+@pytest.mark.parametrize("argv, line", [
+    (["nope"], "rodpump: error: 'nope' is not a command: one of simulate, presets, "),
+    (["fleet", "status"], "rodpump fleet: error: 'status' is not a command: one of add-well, "),
+])
+def test_an_unknown_command_is_named_not_the_internal_dest(argv, line, tmp_path, monkeypatch):
+    """It said ``argument fleet_cmd: invalid choice: 'status'`` (argparse's dest)."""
+    rc, _, err = _run(argv, monkeypatch, tmp_path)
+    assert rc == 2 and len(err) == 1 and err[0].startswith(line), err
+    assert "_cmd" not in err[0] and "argument cmd" not in err[0], err
+
+
 def test_counterbalance_sweep_of_repeated_radii_is_refused(tmp_path, monkeypatch):
     rc, _, err = _run(["energy", "counterbalance", "--out", str(tmp_path / "e"), "--quiet",
                        "--radii", "1,1,1"], monkeypatch, tmp_path)
@@ -244,6 +255,20 @@ def test_fleet_score_refuses_a_truth_of_other_wells_or_a_malformed_one(tmp_path,
     bad.write_text(json.dumps({"days": 1, "wells": {"W-1": 5}}))
     rc, _, err = _run(["fleet", "score", "--db", db, "--truth", str(bad)], monkeypatch, tmp_path)
     assert rc == 2 and len(err) == 1 and "'W-1' has no 'onset'" in err[0], err
+    # named by its option; a bad onset or day count, a file that is no JSON: one line each
+    # (a bad onset was an internal error; the rest said "truth: ..." or only "Expecting
+    # value: line 1 column 1 (char 0)")
+    assert err[0].startswith(f"rodpump: error: --truth = '{bad}': well 'W-1'"), err
+    for text, line in ((json.dumps({"days": 1, "wells": {"W-1": {"onset": "soon"}}}),
+                        "well 'W-1' has the onset 'soon', not an ISO date-time or null"),
+                       (json.dumps({"days": "x", "wells": {"W-1": {"onset": None}}}),
+                        "'days' = 'x' is not a number of days"),
+                       ("W-1,normal\n", "not a JSON file (Expecting value")):
+        bad.write_text(text)
+        rc, _, err = _run(["fleet", "score", "--db", db, "--truth", str(bad)], monkeypatch,
+                          tmp_path)
+        assert rc == 2 and len(err) == 1 and f"--truth = '{bad}': " in err[0], err
+        assert line in err[0], err
     ok = tmp_path / "ok.json"
     ok.write_text(json.dumps({"days": 1, "wells": {"W-1": {"onset": None}}}))
     rc, out, err = _run(["fleet", "score", "--db", db, "--truth", str(ok)], monkeypatch, tmp_path)
@@ -344,3 +369,12 @@ def test_analyze_quantity_options_name_their_range(opt, value, line, tmp_path, m
         argv += ["--damping", "match"]
     rc, _, err = _run(argv, monkeypatch, tmp_path)
     assert rc == 2 and len(err) == 1 and line in err[0], err
+
+
+def test_energy_advise_names_an_unknown_lever_by_its_option(tmp_path, monkeypatch):
+    """It said ``levers: 'nope' is not one of ...`` (the library's name) after starting."""
+    rc, _, err = _run(["energy", "advise", "--levers", "spm,nope", "--out", "o"], monkeypatch,
+                      tmp_path)
+    assert rc == 2 and err == ["rodpump: error: --levers = 'spm,nope': 'nope' is not one of "
+                               "spm, pump-off, stroke, counterweight, drive, flux, "
+                               "speed-profile"], err

@@ -328,6 +328,10 @@ class _Parser(argparse.ArgumentParser):
             if (isinstance(a, argparse._SubParsersAction) and a.dest
                     and message == f"the following arguments are required: {a.dest}"):
                 message = f"a command is required: one of {', '.join(a.choices)}"
+            elif (isinstance(a, argparse._SubParsersAction) and a.dest
+                  and message.startswith(f"argument {a.dest}: invalid choice: ")):
+                given = message.removeprefix(f"argument {a.dest}: invalid choice: ").split(" (")[0]
+                message = f"{given} is not a command: one of {', '.join(a.choices)}"
         # a Number's message names the option itself: not "argument --x: --x = ..."
         head, _, rest = message.partition(": ")
         if head.startswith("argument ") and any(rest.startswith(f"{n} = ")

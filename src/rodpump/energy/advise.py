@@ -506,6 +506,10 @@ def pump_off_control(p, today: Option, *, drive: str, front_end: str, price_per_
     return out
 
 
+#: the operating levers :func:`advise` studies (``levers``, ``--levers``), in its order
+LEVERS = ("spm", "pump-off", "stroke", "counterweight", "drive", "flux", "speed-profile")
+
+
 def advise(p, *, objective: str = "held", production_tolerance: float = 0.02,
            gearbox_rating_Nm: float | None = None, price_per_kwh: float = 0.10,
            min_saving_percent: float = MIN_SAVING_PERCENT, goodman_limit: float = 1.0,
@@ -550,8 +554,7 @@ def advise(p, *, objective: str = "held", production_tolerance: float = 0.02,
     -------
     EnergyAdvice
     """
-    all_levers = ("spm", "pump-off", "stroke", "counterweight", "drive", "flux",
-                  "speed-profile")
+    all_levers = LEVERS
     if objective not in ("held", "max"):
         raise ParameterError(f"objective = {objective!r} must be 'held' or 'max'")
     tol = check_range("production_tolerance", production_tolerance, 0.0, 0.2)

@@ -733,10 +733,15 @@ def _cmd_advise(args) -> int:
     tol = args.tolerance / 100.0
     levers = None if args.levers is None else [x.strip() for x in args.levers.split(",")
                                                 if x.strip()]
+    from rodpump.energy.advise import LEVERS
+
     if levers == []:
-        raise ParameterError(f"--levers = {args.levers!r} names no lever: give some of spm, "
-                             f"pump-off, stroke, counterweight, drive, flux, speed-profile, or "
-                             f"leave --levers out for all")
+        raise ParameterError(f"--levers = {args.levers!r} names no lever: give some of "
+                             f"{', '.join(LEVERS)}, or leave --levers out for all")
+    unknown = [x for x in levers or [] if x not in LEVERS]
+    if unknown:
+        raise ParameterError(f"--levers = {args.levers!r}: {unknown[0]!r} is not one of "
+                             f"{', '.join(LEVERS)}")
     out = _outdir(args.out)
     log = _log(args)
     if log:

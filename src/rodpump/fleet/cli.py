@@ -157,10 +157,18 @@ def _cmd_score(args) -> int:
         with open(args.truth, encoding="utf-8") as fh:
             truth = json.load(fh)
     except (OSError, ValueError) as e:
-        why = e.strerror if isinstance(e, OSError) and e.strerror else str(e).splitlines()[0]
-        raise ParameterError(f"--truth = {args.truth!r}: {why}") from None
+        why = (e.strerror if isinstance(e, OSError) and e.strerror else
+               f"not a JSON file ({str(e).splitlines()[0]})")
+        raise ParameterError(f"--truth = {args.truth!r}: {why}; give the truth.json of "
+                             f"`rodpump fleet emulate`") from None
     with _store(args, must_exist=True) as st:
-        sc = score_alarms(st, truth, max_delay_d=args.max_delay)
+        try:
+            sc = score_alarms(st, truth, max_delay_d=args.max_delay)
+        except ParameterError as e:
+            if not str(e).startswith("truth: "):
+                raise
+            raise ParameterError(f"--truth = {args.truth!r}: "
+                                 f"{str(e).removeprefix('truth: ')}") from None
     d = sc["detected_share"]
     print(f"faults detected within {args.max_delay:g} d: {sc['detected_within']} of "
           f"{sc['faulty_wells']} ({'-' if d is None else f'{100 * d:.0f} %'}); false alarms "

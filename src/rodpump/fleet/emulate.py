@@ -166,6 +166,16 @@ def score_alarms(store, truth: dict, *, max_delay_d: float = 1.0) -> dict:
                 if not isinstance(tr, dict) or "onset" not in tr), None)
     if bad is not None:
         raise ParameterError(f"truth: well {bad!r} has no 'onset' (not an emulator truth.json)")
+    days = truth["days"]
+    if isinstance(days, bool) or not isinstance(days, (int, float)) or not 0 < days < 1e6:
+        raise ParameterError(f"truth: 'days' = {days!r} is not a number of days in (0, 1e+06)")
+    for n, tr in truth["wells"].items():
+        try:
+            if tr["onset"] is not None:
+                dt.datetime.fromisoformat(tr["onset"])
+        except (TypeError, ValueError):
+            raise ParameterError(f"truth: well {n!r} has the onset {tr['onset']!r}, not an ISO "
+                                 "date-time or null") from None
     with store.session() as s:
         rows = s.execute(select(Well.name, Alarm.rule, Alarm.raised_at, Alarm.chronic)
                          .join(Alarm, Alarm.well_id == Well.id)).all()
