@@ -60,6 +60,9 @@ REDUCED = [
     (r"(realtime .*--duration )(\d{2,})", r"\g<1>2", "2 s of real time"),
     (r"(emulate compare .*)$", r"\1 --duration 1", "1 s per case"),
     (r"(diagnose train .*)$", r"\1 --min-coverage 0", "a 6-sample set covers few states"),
+    (r"(fleet emulate .*--wells )[1-9]\d+", r"\g<1>6",
+     "a fleet of 6 wells (W-0003 among them), not 20: the same commands, a third of the "
+     "add-well, ingest and analysis work; tests/test_fleet*.py check what they find"),
     (r"(diagnose train .*--kind cnn.*)$", r"\1 --epochs 2",
      "2 training epochs, not 40, on a 120-sample set: the command runs through; "
      "tests/test_diagnosis_cnn.py checks what a CNN learns"),
