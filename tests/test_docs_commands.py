@@ -14,12 +14,12 @@ reduced or not at all, each for the reason given in :data:`NOT_RUN` / :data:`RED
 
 The commands of a document are split into jobs, one test each (so that parallel workers
 share them out): a command that names a file or folder written by an earlier command of
-the same document (``--out``, ``--summary``, ``--plot``, ``> file``), or shares the state
-of :data:`IMPLICIT` with it, runs after it in the same folder; every other command runs in
-a folder of its own.  A job that another document (or the same one) repeats, up to the
-names of the outputs it writes, runs once, and its test names every place; a command of
-:data:`SHARED` runs once per test session and its output is copied to the other jobs that
-run the same command.
+the same document (``--out``, ``--summary``, ``--plot``, ``> file``), shares the state
+of :data:`IMPLICIT` with it, or writes a file into a folder it made, runs after it in the
+same folder; every other command runs in a folder of its own.  A job that another
+document (or the same one) repeats, up to the names of the outputs it writes, runs once,
+and its test names every place; a command of :data:`SHARED` runs once per test session
+and its output is copied to the other jobs that run the same command.
 """
 
 from __future__ import annotations
@@ -295,6 +295,15 @@ def doc_jobs(path: Path) -> list[list[tuple[int, str, str]]]:
             if (any(_reads(cmd, o) for o in _outputs(earlier))
                     or _implicit(earlier) & _implicit(cmd)):
                 root[find(j)] = find(i)
+        # a file written into a folder (`unit-table --out out/t.csv`) needs the folder: the
+        # first earlier command that wrote into it made it
+        for o in _outputs(cmd):
+            folder = o.rpartition("/")[0]
+            if folder and re.search(r"\.\w+$", o):
+                made = [i for i in range(j) if any(e == folder or e.startswith(folder + "/")
+                                                   for e in _outputs(cmds[i][1]))]
+                if made:
+                    root[find(j)] = find(made[0])
     jobs: dict[int, list] = {}
     for i, c in enumerate(cmds):
         jobs.setdefault(find(i), []).append(c)
@@ -360,8 +369,8 @@ def test_jobs_follow_what_a_command_reads(tmp_path):
 rodpump simulate --out out/a --plot
 rodpump simulate --out out/ab
 rodpump analyze out/a/card.csv --params out/a/params.toml --out out/an
-rodpump diagnose predict examples/cards/ --summary out/s.csv
-rodpump diagnose predict examples/card.csv --summary out/s.csv
+rodpump diagnose predict examples/cards/ --summary s.csv
+rodpump diagnose predict examples/card.csv --summary s.csv
 python -c 'print(1)' > x.json
 cat x.json
 rodpump fleet emulate --wells 2 --days 1 --out stream
@@ -373,12 +382,14 @@ rodpump diagnose evaluate --model m.json.gz --data t --out ev
 rodpump dataset generate --n 12 --out train --seed 1
 rodpump diagnose predict --model builtin:power-all examples/power.csv
 rodpump diagnose train --data sets/x --out m2.json.gz --source card
+rodpump unit-table --points 7 --out out/t.csv
 ```
 """)
     jobs = [[line for line, _c, _m in job] for job in doc_jobs(doc)]
-    # out/ab is not out/a; writing out/s.csv twice is no dependency; the fleet store is
-    assert jobs == [[2, 4], [3], [5], [6], [7, 8], [9], [10, 11], [12, 13, 14], [15], [16],
-                    [17]]
+    # out/ab is not out/a; writing s.csv twice is no dependency; the fleet store is;
+    # out/t.csv needs the folder out/ that the first simulate made
+    assert jobs == [[2, 4, 18], [3], [5], [6], [7, 8], [9], [10, 11], [12, 13, 14], [15],
+                    [16], [17]]
     assert _canonical(["rodpump simulate --out out/a --plot"]) == \
         _canonical(["rodpump simulate --out out/b/ --plot"]) != \
         _canonical(["rodpump simulate --out out/b --preset deep-tapered --plot"])
