@@ -142,11 +142,20 @@ def test_cli_optimize_flux_and_counterbalance(tmp_path):
     (["speed-profile", "--variations", "a,b"], "--variations"),
     (["speed-profile", "--set", "supply.kind='dc'"], "supply.kind"),
 ])
-def test_cli_bad_input_is_one_line(tmp_path, args, needle):
-    r = _cli(*args, "--out", str(tmp_path / "x"), "--quiet")
-    assert r.returncode == 2
-    assert needle in r.stderr and "Traceback" not in r.stderr
-    assert len(r.stderr.strip().splitlines()) == 1
+def test_cli_bad_input_is_one_line(tmp_path, capsys, args, needle):
+    # the command line's own function, in this process (a refusal needs no interpreter of
+    # its own; test_cli_optimize_flux_and_counterbalance runs the commands as processes)
+    from rodpump.cli import main
+
+    try:
+        rc = main(["energy", *args, "--out", str(tmp_path / "x"), "--quiet"])
+    except SystemExit as e:
+        rc = e.code
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert needle in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "x").exists()
 
 
 def test_structural_unbalance_input_moves_the_counterbalance_effect(seed_params):
