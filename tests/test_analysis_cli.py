@@ -18,6 +18,19 @@ def _cli(*args, cwd=None):
                           capture_output=True, text=True, cwd=cwd, timeout=600)
 
 
+def _refused(capsys, *args):
+    """``rodpump analyze ARGS`` through the command line's own function in this process (a
+    refusal needs no interpreter of its own; the runs above are processes): exit code and
+    stderr."""
+    from rodpump.cli import main
+
+    try:
+        rc = main(["analyze", *map(str, args)])
+    except SystemExit as e:
+        rc = e.code
+    return rc, capsys.readouterr().err
+
+
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory, seed_result):
     from rodpump.io import write_result
@@ -107,25 +120,26 @@ BAD = [
 
 
 @pytest.mark.parametrize("name,text,msg", BAD)
-def test_malformed_input_one_clear_line(tmp_path, run_dir, name, text, msg):
+def test_malformed_input_one_clear_line(tmp_path, capsys, run_dir, name, text, msg):
     p = tmp_path / name
     if text is not None:
         p.write_text(text)
-    r = _cli(p, "--params", run_dir / "params.toml", "--out", tmp_path / "o", "--spm", "6")
-    assert r.returncode == 2
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("rodpump: error:"), r.stderr
-    assert "Traceback" not in r.stderr
+    rc, err = _refused(capsys, p, "--params", run_dir / "params.toml", "--out", tmp_path / "o",
+                       "--spm", "6")
+    assert rc == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("rodpump: error:"), err
+    assert "Traceback" not in err
     if msg:
         assert msg in lines[0]
 
 
-def test_bad_options_one_line(tmp_path, run_dir):
+def test_bad_options_one_line(tmp_path, capsys, run_dir):
     for extra, msg in ((["--spm", "-3"], "--spm"), (["--damping", "x"], "--damping"),
                        (["--damping", "9"], "--damping"), (["--harmonics", "0"], "--harmonics")):
-        r = _cli(run_dir / "card.csv", "--params", run_dir / "params.toml", "--out",
-                 tmp_path / "o", *extra)
-        assert r.returncode == 2 and msg in r.stderr and len(r.stderr.strip().splitlines()) == 1
+        rc, err = _refused(capsys, run_dir / "card.csv", "--params", run_dir / "params.toml",
+                           "--out", tmp_path / "o", *extra)
+        assert rc == 2 and msg in err and len(err.strip().splitlines()) == 1
 
 
 def test_reader_rejects_wrong_dimension_unit(tmp_path):
