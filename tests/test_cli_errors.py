@@ -233,6 +233,17 @@ def test_an_unknown_command_is_named_not_the_internal_dest(argv, line, tmp_path,
     assert "_cmd" not in err[0] and "argument cmd" not in err[0], err
 
 
+def test_an_unknown_option_is_named_by_its_command(tmp_path, monkeypatch):
+    """It said ``rodpump: error: unrecognized arguments: --bogus 3 (see rodpump --help)``."""
+    rc, _, err = _run(["simulate", "--out", "o", "--bogus", "3"], monkeypatch, tmp_path)
+    assert rc == 2 and err == ["rodpump simulate: error: unrecognized arguments: --bogus 3 "
+                               "(see rodpump simulate --help)"], err
+    rc, _, err = _run(["fleet", "--db", "f.sqlite", "trend", "W", "--well", "W"], monkeypatch,
+                      tmp_path)
+    assert rc == 2 and err[0].startswith("rodpump fleet trend: error: unrecognized arguments: "
+                                         "--well W (see rodpump fleet trend --help)"), err
+
+
 def test_counterbalance_sweep_of_repeated_radii_is_refused(tmp_path, monkeypatch):
     rc, _, err = _run(["energy", "counterbalance", "--out", str(tmp_path / "e"), "--quiet",
                        "--radii", "1,1,1"], monkeypatch, tmp_path)

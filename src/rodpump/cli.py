@@ -322,6 +322,23 @@ class _Parser(argparse.ArgumentParser):
             kwargs["type"] = t.named(name, kwargs.get("choices"))
         return super().add_argument(*args, **kwargs)
 
+    def parse_args(self, args=None, namespace=None):
+        """argparse's, with arguments it does not know named by the command they were given
+        to (``rodpump states: error: unrecognized arguments: extra (see rodpump states
+        --help)``), not by the top-level parser."""
+        ns, extra = self.parse_known_args(args, namespace)
+        if extra:
+            leaf = self
+            while True:
+                sub = next((a for a in leaf._actions
+                            if isinstance(a, argparse._SubParsersAction)), None)
+                name = getattr(ns, sub.dest, None) if sub is not None else None
+                if name not in (sub.choices if sub is not None else {}):
+                    break
+                leaf = sub.choices[name]
+            leaf.error(f"unrecognized arguments: {' '.join(extra)}")
+        return ns
+
     def error(self, message):
         # a missing command is named by its choices, not by the internal dest ("fleet_cmd")
         for a in self._actions:
