@@ -25,6 +25,22 @@ def _cli(*args, stdin=None):
                           capture_output=True, text=True, input=stdin)
 
 
+def _refused(capsys, *args):
+    """``rodpump diagnose ARGS`` through the command line's own function in this process (a
+    refusal needs no interpreter of its own; the answers are run as processes): an object
+    with the ``returncode`` and ``stderr`` of the run."""
+    from types import SimpleNamespace
+
+    from rodpump.cli import main
+
+    capsys.readouterr()
+    try:
+        rc = main(["diagnose", *args])
+    except SystemExit as e:
+        rc = e.code
+    return SimpleNamespace(returncode=rc, stderr=capsys.readouterr().err)
+
+
 @pytest.fixture(scope="module")
 def seed_power(tmp_path_factory):
     """seed-default's normal power curve (what `rodpump simulate` writes), as t_s, power_W."""
@@ -74,7 +90,7 @@ def test_predict_says_which_model_answered(seed_power):
     assert sum(d18.probabilities.values()) == pytest.approx(1.0, abs=1e-9)
 
 
-def test_cli_predict_default_and_power_all(seed_power, tmp_path):
+def test_cli_predict_default_and_power_all(seed_power, tmp_path, capsys):
     t, p = seed_power
     f = tmp_path / "power.csv"
     np.savetxt(f, np.column_stack([t, p]), delimiter=",", header="t_s,power_W", comments="")
@@ -92,18 +108,18 @@ def test_cli_predict_default_and_power_all(seed_power, tmp_path):
     x = np.linspace(0, 2 * np.pi, 120, endpoint=False)
     np.savetxt(card, np.column_stack([1 - np.cos(x), 3e4 + 2e4 * np.sin(x)]), delimiter=",",
                header="position_m,load_N", comments="")
-    r = _cli("predict", "--model", "builtin:power-all", str(card))
+    r = _refused(capsys, "predict", "--model", "builtin:power-all", str(card))
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert "power" in r.stderr and "Traceback" not in r.stderr
 
 
 @pytest.mark.parametrize("bad", ["builtin:power-18", "builtin:"])
-def test_cli_bad_builtin_model_is_one_line(bad, seed_power, tmp_path):
+def test_cli_bad_builtin_model_is_one_line(bad, seed_power, tmp_path, capsys):
     t, p = seed_power
     f = tmp_path / "power.csv"
     np.savetxt(f, np.column_stack([t, p]), delimiter=",", header="t_s,power_W", comments="")
     for cmd in (("predict", str(f)), ("evaluate", "--data", str(tmp_path))):
-        r = _cli(*cmd[:1], "--model", bad, *cmd[1:])
+        r = _refused(capsys, *cmd[:1], "--model", bad, *cmd[1:])
         assert r.returncode == 2, r.stderr
         lines = r.stderr.strip().splitlines()
         assert len(lines) == 1 and "Traceback" not in r.stderr
@@ -141,7 +157,7 @@ def _toy_set_file(path):
     write_samples(rows, path)
 
 
-def test_train_merge_states_pump_relabels_and_bad_values_are_one_line(tmp_path):
+def test_train_merge_states_pump_relabels_and_bad_values_are_one_line(tmp_path, capsys):
     from rodpump.diagnosis.registry import load_model as load
 
     _toy_set_file(tmp_path / "set.parquet")
@@ -156,12 +172,12 @@ def test_train_merge_states_pump_relabels_and_bad_values_are_one_line(tmp_path):
     assert r.returncode == 0, r.stderr
     assert load(tmp_path / "m2.json.gz").metadata["counts"] == {"normal": 24, "rod_parting": 24}
     for bad in ("pumps", "tubing_leak=normall", "foo=normal", "normal"):
-        r = _cli("train", "--data", str(tmp_path / "set.parquet"), "--out",
-                 str(tmp_path / "x.json.gz"), "--merge-states", bad)
+        r = _refused(capsys, "train", "--data", str(tmp_path / "set.parquet"), "--out",
+                     str(tmp_path / "x.json.gz"), "--merge-states", bad)
         assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
         assert f"--merge-states = {bad!r}" in r.stderr and "Traceback" not in r.stderr
-    r = _cli("train", "--data", str(tmp_path / "set.parquet"), "--out", str(tmp_path / "x.json.gz"),
-             "--states", "normal,gas_lock")
+    r = _refused(capsys, "train", "--data", str(tmp_path / "set.parquet"), "--out",
+                 str(tmp_path / "x.json.gz"), "--states", "normal,gas_lock")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert "--states = 'gas_lock' has no sample in the set" in r.stderr
 
@@ -188,7 +204,7 @@ def test_a_wattmeter_that_clips_or_rectifies_reverse_power_is_accepted_and_answe
         assert o["probabilities"] == pytest.approx(ref.probabilities, abs=1e-6)
 
 
-def test_cli_combine_makes_an_ensemble_and_refuses_bad_members(tmp_path, seed_power):
+def test_cli_combine_makes_an_ensemble_and_refuses_bad_members(tmp_path, seed_power, capsys):
     """`diagnose combine`: the 18-state CNN with itself is the same model; summed into the
     nine pump states by the pump map it sums the probabilities; bad members are one line."""
     from rodpump.diagnosis.runtime import CompactModel
@@ -226,6 +242,7 @@ def test_cli_combine_makes_an_ensemble_and_refuses_bad_members(tmp_path, seed_po
             ("builtin:power-all,builtin:card", ["--merge-states", "pump"], "diagnoses from card"),
             (f"{p9},builtin:power-all", ["--merge-states", "pump", "--weights", "1,-1"],
              "--weights = '1,-1'")):
-        r = _cli("combine", "--models", models, *extra, "--out", str(tmp_path / "x.json.gz"))
+        r = _refused(capsys, "combine", "--models", models, *extra, "--out",
+                     str(tmp_path / "x.json.gz"))
         assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
         assert msg in r.stderr and "Traceback" not in r.stderr
