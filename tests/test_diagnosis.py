@@ -374,6 +374,22 @@ def _cli(*args):
                           capture_output=True, text=True)
 
 
+def _refused(capsys, *args):
+    """``rodpump diagnose ARGS`` through the command line's own function in this process (a
+    refusal needs no interpreter of its own; the answers are run as processes): an object
+    with the ``returncode`` and ``stderr`` of the run."""
+    from types import SimpleNamespace
+
+    from rodpump.cli import main
+
+    capsys.readouterr()
+    try:
+        rc = main(["diagnose", *args])
+    except SystemExit as e:
+        rc = e.code
+    return SimpleNamespace(returncode=rc, stderr=capsys.readouterr().err)
+
+
 @pytest.fixture(scope="module")
 def inputs(tmp_path_factory, seed_run):
     d = tmp_path_factory.mktemp("diag")
@@ -429,8 +445,8 @@ def test_cli_predict_with_builtin_models(inputs):
     ("header.csv", "no rows of numbers"), ("ragged.csv", "line 3"), ("inf.csv", "infinite values"),
     ("flat.csv", "constant"), ("open_card.csv", "does not close"),
     ("binary.csv", "not a text")])
-def test_cli_predict_malformed_input_one_line(inputs, name, msg):
-    r = _cli("predict", str(inputs / name))
+def test_cli_predict_malformed_input_one_line(inputs, capsys, name, msg):
+    r = _refused(capsys, "predict", str(inputs / name))
     assert r.returncode == 2
     assert msg in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert "Traceback" not in r.stderr
@@ -443,7 +459,7 @@ def test_cli_predict_plot(inputs, tmp_path):
     assert (tmp_path / "power-diagnosis.png").stat().st_size > 1000
 
 
-def test_cli_train_and_evaluate(tmp_path):
+def test_cli_train_and_evaluate(tmp_path, capsys):
     from rodpump.diagnosis.data import write_samples
 
     X, y, g = _toy_set(10)
@@ -459,8 +475,8 @@ def test_cli_train_and_evaluate(tmp_path):
     assert {"accuracy", "macro_recall", "recall", "confusion"} <= set(m)
     assert m["accuracy"] > 0.8
     assert (tmp_path / "ev" / "confusion.png").stat().st_size > 1000
-    r = _cli("evaluate", "--model", str(tmp_path / "nope.json"), "--data",
-             str(tmp_path / "set.parquet"))
+    r = _refused(capsys, "evaluate", "--model", str(tmp_path / "nope.json"), "--data",
+                 str(tmp_path / "set.parquet"))
     assert r.returncode == 2 and "does not exist" in r.stderr
     # one record the input checks refuse (a flat power curve) is left out and listed; the
     # others are still scored (it used to abort the whole evaluation)
@@ -490,7 +506,7 @@ def test_model_of_another_feature_version_is_refused(tmp_path):
 
 
 @pytest.mark.slow
-def test_cli_train_end_to_end_on_a_generated_set(tmp_path):
+def test_cli_train_end_to_end_on_a_generated_set(tmp_path, capsys):
     """`rodpump dataset generate` -> `rodpump diagnose train --data DIR` -> evaluate, on
     the measured (sensor-model) records, with augmentation and a state filter."""
     d = tmp_path / "set"
@@ -520,7 +536,8 @@ def test_cli_train_end_to_end_on_a_generated_set(tmp_path):
                      (["--kind", "mlp"], "--kind = 'mlp'"),
                      (["--states", "nope"], "--states = 'nope'"),
                      (["--kind", "cnn", "--source", "card"], "power curves only")):
-        r = _cli("train", "--data", str(d), "--out", str(tmp_path / "x.json.gz"), *bad)
+        r = _refused(capsys, "train", "--data", str(d), "--out", str(tmp_path / "x.json.gz"),
+                     *bad)
         assert r.returncode == 2 and msg in r.stderr and len(r.stderr.strip().splitlines()) == 1
     # the power CNN end to end (training needs PyTorch; the trained model runs with numpy)
     try:
