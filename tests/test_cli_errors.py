@@ -389,3 +389,22 @@ def test_energy_advise_names_an_unknown_lever_by_its_option(tmp_path, monkeypatc
     assert rc == 2 and err == ["rodpump: error: --levers = 'spm,nope': 'nope' is not one of "
                                "spm, pump-off, stroke, counterweight, drive, flux, "
                                "speed-profile"], err
+
+
+@pytest.mark.parametrize("assignment, line", [
+    ("pump.plunger_diameter_m=abc", "pump.plunger_diameter_m = 'abc' is not a number or a "
+                                    "'<number> <unit>' string in the allowed range [0.02, "
+                                    "0.15] m"),
+    ("wellbore.pump_depth_m=12 bananas", "wellbore.pump_depth_m = '12 bananas': unknown unit "
+                                         "'bananas'"),
+])
+def test_a_set_value_that_is_no_number_names_the_allowed_range(assignment, line, tmp_path,
+                                                               monkeypatch):
+    """``--set KEY=abc`` said only "is not a number or a '<number> <unit>' string"; the range
+    is the one the parameter's own check states (an unknown unit keeps its list of units)."""
+    rc, _, err = _run(["simulate", "--set", assignment, "--out", "o"], monkeypatch, tmp_path)
+    assert rc == 2 and len(err) == 1 and err[0].startswith(f"rodpump: error: {line}"), err
+    assert not (tmp_path / "o").exists()
+    (tmp_path / "w.toml").write_text('[pump]\nplunger_diameter_m = "abc"\n')
+    rc, _, err = _run(["simulate", "--params", "w.toml", "--out", "o"], monkeypatch, tmp_path)
+    assert rc == 2 and "in the allowed range [0.02, 0.15] m" in err[0], err

@@ -106,6 +106,29 @@ def _convert(section: str, key: str, value, is_word: bool = False):
 _PLAIN_NUMBER = re.compile(r"^\s*[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?\s*$")
 
 
+def _with_range(e: ParameterError, cls, section: str, key: str, d: dict) -> ParameterError:
+    """``e`` (a value of ``section.key`` that is no number) with the allowed range of the
+    parameter, which its dataclass states when it refuses a NaN there (the other values of
+    ``d`` as given); ``e`` itself when the range cannot be found so."""
+    msg = str(e)
+    if "is not a number or a '<number> <unit>' string" not in msg or "allowed range" in msg:
+        return e
+    kw = {}
+    for k, v in d.items():
+        try:
+            kw[k] = _convert(section, k, v) if k != key else math.nan
+        except ParameterError:
+            continue
+    try:
+        cls(**kw)
+    except (ParameterError, TypeError) as probe:
+        m = re.match(rf"^{re.escape(f'{section}.{key}')} = nan\b.*?(in the allowed range .*)$",
+                     str(probe))
+        if m:
+            return ParameterError(f"{msg} {m.group(1)}")
+    return e
+
+
 def _build(cls, section: str, d: dict):
     if not isinstance(d, dict):
         raise ParameterError(f"{section} must be a table of parameters, got {d!r}")
@@ -117,7 +140,11 @@ def _build(cls, section: str, d: dict):
                 f"{section}.{key} is not a known parameter (known: {', '.join(fields)})")
         ann = fields[key].type if isinstance(fields[key].type, str) else \
             getattr(fields[key].type, "__name__", "")
-        kw[key] = _convert(section, key, val, is_word=ann.replace(" ", "").startswith("str"))
+        try:
+            kw[key] = _convert(section, key, val,
+                               is_word=ann.replace(" ", "").startswith("str"))
+        except ParameterError as e:
+            raise _with_range(e, cls, section, key, d) from None
         if (section, key) in _INT_FIELDS:
             kw[key] = _as_int(f"{section}.{key}", kw[key])
     try:
