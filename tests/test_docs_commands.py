@@ -55,8 +55,10 @@ NOT_RUN = {
 
 #: substitutions that make hour-long commands minutes long (the full command is parsed)
 REDUCED = [
-    (r"(dataset generate --n )\d{3,}", r"\g<1>120",
+    (r"(dataset generate --n )\d{3,}(?= --out (sets/)?train )", r"\g<1>120",
      "a training set of 120 samples (every common state present), not 1000s"),
+    (r"(dataset generate --n )\d{3,}(?!\d| --out (sets/)?train )", r"\g<1>24",
+     "a set that is only read back or evaluated on: 24 samples, not 1000s"),
     (r"(realtime .*--duration )(\d{2,})", r"\g<1>2", "2 s of real time"),
     (r"(emulate compare .*)$", r"\1 --duration 1", "1 s per case"),
     (r"(diagnose train .*)$", r"\1 --min-coverage 0", "a 6-sample set covers few states"),
