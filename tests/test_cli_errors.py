@@ -408,3 +408,17 @@ def test_a_set_value_that_is_no_number_names_the_allowed_range(assignment, line,
     (tmp_path / "w.toml").write_text('[pump]\nplunger_diameter_m = "abc"\n')
     rc, _, err = _run(["simulate", "--params", "w.toml", "--out", "o"], monkeypatch, tmp_path)
     assert rc == 2 and "in the allowed range [0.02, 0.15] m" in err[0], err
+
+
+@pytest.mark.parametrize("argv, line", [
+    (["energy", "speed-profile", "--shape", "Sine", "--out", "o"],
+     "rodpump energy speed-profile: error: --shape = 'Sine' is not one of sine, square, "
+     "bottom, reversals (see rodpump energy speed-profile --help)"),
+    (["simulate", "--units", "imperial", "--out", "o"],
+     "rodpump simulate: error: --units = 'imperial' is not one of si, field (see rodpump "
+     "simulate --help)"),
+])
+def test_a_bad_choice_is_worded_as_the_other_refusals(argv, line, tmp_path, monkeypatch):
+    """It was argparse's ``argument --shape: invalid choice: 'Sine' (choose from 'sine', ...)``."""
+    rc, _, err = _run(argv, monkeypatch, tmp_path)
+    assert rc == 2 and err == [line], err

@@ -349,6 +349,15 @@ class _Parser(argparse.ArgumentParser):
                   and message.startswith(f"argument {a.dest}: invalid choice: ")):
                 given = message.removeprefix(f"argument {a.dest}: invalid choice: ").split(" (")[0]
                 message = f"{given} is not a command: one of {', '.join(a.choices)}"
+        # a bad choice in the words of the other refusals: "--shape = 'Sine' is not one of
+        # sine, square, ...", not argparse's "argument --shape: invalid choice: ..."
+        import re
+
+        m = re.match(r"^argument (\S+): invalid choice: (.*) \(choose from (.*)\)$", message)
+        if m and m.group(1).startswith("-"):
+            name = max(m.group(1).split("/"), key=len)
+            choices = ", ".join(c.strip().strip("'") for c in m.group(3).split(", "))
+            message = f"{name} = {m.group(2)} is not one of {choices}"
         # a Number's message names the option itself: not "argument --x: --x = ..."
         head, _, rest = message.partition(": ")
         if head.startswith("argument ") and any(rest.startswith(f"{n} = ")
