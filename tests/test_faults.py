@@ -64,11 +64,11 @@ def test_rod_break_unloads_the_polished_rod_and_stops_production(normal):
 
 
 def test_tubing_leak_loses_surface_production(normal):
-    r = run("reservoir.tubing_leak_area_m2=1e-6", "reservoir.tubing_leak_depth_m=600")
+    r = run("reservoir.tubing_leak_area_m2=1e-6", "reservoir.tubing_leak_depth_m=600.0")
     assert 0 < r.summary.volume_per_cycle_m3 < 0.9 * normal.summary.volume_per_cycle_m3
     # a hole that loses more than the pump delivers drains the tubing: the level falls
     # (no error), nothing reaches the wellhead, and the tubing volume balance closes
-    r = run("reservoir.tubing_leak_area_m2=1e-5", "reservoir.tubing_leak_depth_m=600", cycles=4)
+    r = run("reservoir.tubing_leak_area_m2=1e-5", "reservoir.tubing_leak_depth_m=600.0", cycles=4)
     c = r.last_cycle
     z = c["tubing_level_depth_m"]
     assert r.summary.volume_per_cycle_m3 == pytest.approx(0.0, abs=1e-9)

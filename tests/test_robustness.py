@@ -223,7 +223,7 @@ def test_full_pump_fillage_is_a_hand_count_of_plunger_travel():
     with the valve closed is V_top (P_d - P_in) / (K_L A) (hand calculation), and fillage is
     the rest of the plunger stroke.  (The old cycle-bounded count gave 0.95 here: it lost
     the plunger's downstroke after the polished rod's bottom.)"""
-    p = seed_with("pump.plunger_clearance_m=0", "pump.free_gas_fraction=0")
+    p = seed_with("pump.plunger_clearance_m=0.0", "pump.free_gas_fraction=0.0")
     r = simulate(p)
     s = r.summary
     pp = p.pump
@@ -353,7 +353,7 @@ def test_folder_with_other_files_is_refused_and_results_replace_results(tmp_path
 def test_no_inflow_is_an_explicit_no_production_state(tmp_path, capsys):
     out = tmp_path / "o"
     rc, so, err = _cli(capsys, "simulate", "--quiet", "--out", str(out),
-                       "--set", "reservoir.productivity_index_m3sPa=0")
+                       "--set", "reservoir.productivity_index_m3sPa=0.0")
     assert rc == 0, err
     lines = [ln for ln in so.splitlines() if ln.startswith("  ") and "wrote" not in ln]
     assert "no production" in "".join(lines)
@@ -444,7 +444,7 @@ def test_parameter_files_that_are_not_utf8_toml(tmp_path, content, word):
 # ---- class 7: real-well rod length tolerance -------------------------------------------------
 def test_rod_string_slightly_shorter_than_pump_depth_is_accepted_and_noted():
     # 1.3 % shorter, as in real equipment lists (polished rod, pony rods, pump not listed)
-    p = seed_with("wellbore.pump_depth_m=1155")
+    p = seed_with("wellbore.pump_depth_m=1155.0")
     assert p.rods.length_m == pytest.approx(1140)
     assert "15 m" in p.rod_length_note and "rigid" in p.rod_length_note
     r = simulate(p, cycles=2)
@@ -477,7 +477,10 @@ def _cases(n, seed=2026):
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(n):
-        sets = [f"{k}={rng.uniform(*v):.6g}" for k, v in SPACE.items() if rng.random() < 0.5]
+        # 6 digits, written as floats: the same values (167819 in integer spelling typed the
+        # compiled kernel anew, tens of seconds, for no other physics)
+        sets = [f"{k}={float(f'{rng.uniform(*v):.6g}')!r}" for k, v in SPACE.items()
+                if rng.random() < 0.5]
         if rng.random() < 0.2:
             sets.append(f"rods.break_depth_m={rng.uniform(50, 1100):.1f}")
         if rng.random() < 0.2:
