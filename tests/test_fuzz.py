@@ -225,6 +225,15 @@ def test_cli_strings_give_exit_0_or_2_and_one_line(tmp_path_factory, argv):
         assert len(err.splitlines()) == 1 and "Traceback" not in err, err
 
 
+def _spelled(base, v):
+    """``v`` to 6 digits, written as a float where the parameter is a float (167819.0, not
+    167819: the same value; an integer spelling typed the compiled kernel anew, tens of
+    seconds, and test_any_parameter_value_runs_or_is_refused_in_one_line draws integer
+    spellings), as the 6 digits where it is an integer (a count: 13, or 25.9 refused)."""
+    s = f"{v:.6g}"
+    return repr(float(s)) if isinstance(base, float) else s
+
+
 @pytest.mark.slow
 @settings(FUZZ, max_examples={"default": 25, "ci": 30, "long": 400}.get(PROFILE, 25))
 @given(data=st.data())
@@ -235,8 +244,8 @@ def test_random_wells_in_range_run_or_fail_clearly(data):
     keys = [k for k in KEYS if k[0] == preset]
     chosen = data.draw(st.lists(st.sampled_from(keys), min_size=2, max_size=6,
                                 unique_by=lambda k: k[1]))
-    sets = [f"{k}={float(b) * 10.0 ** data.draw(st.floats(-1, 1)):.6g}" for _, k, b in chosen
-            if not isinstance(b, bool)]
+    sets = [f"{k}={_spelled(b, float(b) * 10.0 ** data.draw(st.floats(-1, 1)))}"
+            for _, k, b in chosen if not isinstance(b, bool)]
     assume(sets)
     try:
         p = params_from_dict(apply_overrides(preset_dict(preset), sets))
