@@ -236,3 +236,22 @@ def test_other_presets_converge_with_closed_energy_balance(name):
     assert abs(r.energy_balance.relative_residual) < 1e-3
     assert r.summary.fillage > 0.9
     assert r.summary.stroke_m == pytest.approx(r.params.geometry.stroke_m, rel=1e-3)
+
+
+def test_an_integer_parameter_runs_the_kernel_compiled_for_floats():
+    """build_model's tuples are all-float: a parameter written as an integer (``1155`` in a
+    file or a ``--set``) gives the model types of the same number written as a float, so
+    the kernel already compiled runs it (no second compilation) with the same result."""
+    import numba
+
+    as_float = seed_with("wellbore.pump_depth_m=1155.0", "pump.free_gas_fraction=0.0",
+                         "reservoir.tubing_leak_depth_m=600.0")
+    as_int = seed_with("wellbore.pump_depth_m=1155", "pump.free_gas_fraction=0",
+                       "reservoir.tubing_leak_depth_m=600")
+    assert type(as_int.wellbore.pump_depth_m) is int  # the integer reaches the parameters
+    assert numba.typeof(build_model(as_int)[0]) == numba.typeof(build_model(as_float)[0])
+    a = simulate(as_float, cycles=1)
+    n = len(K.run.signatures)
+    b = simulate(as_int, cycles=1)
+    assert len(K.run.signatures) == n
+    assert b.summary == a.summary and np.array_equal(b.final_state, a.final_state)

@@ -388,9 +388,27 @@ def build_model(p: WellParams, n_elements: int | None = None) -> tuple[ModelNT, 
     res = p.reservoir.to_nt(rho, p.wellbore.tubing_outer_diameter_m, p.wellbore.pump_depth_m)
     M = ModelNT(motor=mp, grid=_supply_nt(p, g, tr, ra, J_const), trans=tr, geom=g, masses=p.masses.to_nt(),
                 rods=ra, pump=pump, res=res, well=well)
+    M = _all_float(M)
     info = ModelInfo(rods=ra, u_static=u_st, phi0=float(g.phi_bottom), stroke_m=float(g.stroke),
                      u_r=float(tr.u_r), A_ann=float(res.A_ann))
     return M, info
+
+
+def _all_float(nt):
+    """``nt`` (and the named tuples in it) with every integer in a ``float`` field as a
+    float.  A parameter written as an integer (``pump_depth_m = 1155`` in a file or a
+    ``--set``) reaches the tuples as a Python int; the compiled kernel would then be typed,
+    and compiled, once more for that field (tens of seconds each time)."""
+    ann = type(nt).__annotations__
+    vals = []
+    for name, v in zip(nt._fields, nt, strict=True):
+        if isinstance(v, tuple) and hasattr(v, "_fields"):
+            v = _all_float(v)
+        elif getattr(ann.get(name), "__forward_arg__", ann.get(name)) in (float, "float") \
+                and isinstance(v, (int, np.integer)) and not isinstance(v, bool):
+            v = float(v)
+        vals.append(v)
+    return type(nt)(*vals)
 
 
 def max_stable_dt(M: ModelNT, bottom_node: bool = True) -> tuple[float, str]:
