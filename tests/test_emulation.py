@@ -605,3 +605,24 @@ def test_udp_adapter_names_the_address_it_cannot_bind_or_reach():
     a.open()
     assert a.sock.getsockname()[0] == "127.0.0.1"
     a.close()
+
+
+def test_the_real_time_model_runs_the_kernel_the_simulator_compiled(well):
+    """model_slow_step hands the kernel the argument types of the simulator's own call (an
+    integer constant there is typed by Numba as a literal and compiles the kernel once
+    more, half a minute to a minute): compiled afresh here, it adds no kernel signature.
+    (phil_run makes the same call.)"""
+    import numba
+
+    from rodpump.simulator import kernel as K
+
+    p, sim = well
+    ctrl = EmulationController(p, BenchParams(), start=sim)
+    before = set(map(str, K.run.signatures))
+    assert before                                   # the simulator's call is compiled
+    step = numba.njit(C.model_slow_step.py_func)
+    b = ctrl.bench
+    out = step(ctrl.y.copy(), ctrl.mode, ctrl.t, ctrl.M, ctrl.w_em, ctrl.phi_start, True,
+               b.dt_fast_s, b.dt_slow_s, ctrl._dy, ctrl._aux, ctrl._buf)
+    assert out[4] == 1                              # reached the end of the slow step
+    assert set(map(str, K.run.signatures)) == before

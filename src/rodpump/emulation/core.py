@@ -195,8 +195,9 @@ def model_slow_step(y, mode, t, M, w_set, phi_set, set_phi, dt_fast, dt_slow, dy
     if set_phi:
         y[K.PHI] = phi_set
     M_s, J_em = model_outputs(t, y, mode, M, dy, aux)
+    # np.int64: a bare constant would type as Literal[int] and compile the kernel once more
     t1, mode1, _, _, status = K.run(y, mode, t, M, dt_fast, 1e300, t + dt_slow - 0.5 * dt_fast,
-                                    1 << 60, buf)
+                                    np.int64(1 << 60), buf)
     return M_s, J_em, t1, mode1, status
 
 

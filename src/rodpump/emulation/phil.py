@@ -167,8 +167,9 @@ def phil_run(y, mode, t, M, n_slow, n_fast, dt_fast, L_c, R_c, kp, ki, out):
             e_w += w * dt_fast
             e_tau += motor_torque(i_sd, i_sq, i_md, i_mq, mp, w) * dt_fast
             e_track += ((i_sd - i_ld) ** 2 + (i_sq - i_lq) ** 2) * 0.5 * dt_fast
+            # np.int64: the kernel compiled for the simulator (a bare constant: once more)
             t_new, mode, _, _, status = K.run(y, mode, t, M, dt_fast, 1e300,
-                                              t + 0.5 * dt_fast, 1 << 60, buf)
+                                              t + 0.5 * dt_fast, np.int64(1 << 60), buf)
             if status == 3:
                 return t, mode, 3
             t = t_new
