@@ -64,9 +64,9 @@ def main(argv=None):
     steps = set(a.steps.split(","))
     from rodpump.dataset import read_manifest
 
-    for d in (a.train_dir, a.test_dir):
+    for opt, d in (("--train-dir", a.train_dir), ("--test-dir", a.test_dir)):
         if d is not None:
-            read_manifest(Path(d))  # a generated set: one line, not a traceback later
+            read_manifest(Path(d), opt)  # a generated set: one line, not a traceback later
     from rodpump.diagnosis.evaluate import confusion_png, evaluate_model, metrics
     from rodpump.diagnosis.features_known_well import known_well_rows
     from rodpump.io import write_json

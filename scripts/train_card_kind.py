@@ -176,8 +176,8 @@ def main(argv=None):
 
     for opt in ("--out", "--report"):  # before the training, not after it
         check_out_file_writable(opt, getattr(args, opt[2:]))
-    read_manifest(Path(args.train_dir))  # a generated set
-    read_manifest(Path(args.test_dir))  # a generated set
+    read_manifest(Path(args.train_dir), "--train-dir")  # a generated set
+    read_manifest(Path(args.test_dir), "--test-dir")  # a generated set
 
     from rodpump import __version__
     from rodpump.diagnosis.card_kind import GROUPS, LEVEL_NAMES, kind_feature_names, kind_features

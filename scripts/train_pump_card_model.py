@@ -105,7 +105,7 @@ def main(argv=None):
 
     for opt in ("--out", "--report"):  # before the training, not after it
         check_out_file_writable(opt, getattr(args, opt[2:]))
-    read_manifest(Path(args.data))  # a generated set
+    read_manifest(Path(args.data), "--data")  # a generated set
 
     from rodpump.analysis.diagnose import mid_upstroke_start
     from rodpump.dataset import load

@@ -422,3 +422,40 @@ def test_a_bad_choice_is_worded_as_the_other_refusals(argv, line, tmp_path, monk
     """It was argparse's ``argument --shape: invalid choice: 'Sine' (choose from 'sine', ...)``."""
     rc, _, err = _run(argv, monkeypatch, tmp_path)
     assert rc == 2 and err == [line], err
+
+
+def test_predict_refuses_unusable_output_paths_before_diagnosing(tmp_path, monkeypatch):
+    """A folder as --summary, a file as --plot: one line before any input is read (they
+    were refused after the diagnosis, as "cannot write there (Is a directory)")."""
+    (tmp_path / "folder").mkdir()
+    (tmp_path / "a-file").write_text("mine\n")
+    card = _card(tmp_path / "c.csv")
+    for opt, path, line in (("--summary", "folder", "--summary = 'folder' is a folder; give a "
+                                                    "file name"),
+                            ("--plot", "a-file", "--plot = 'a-file' is an existing file, not "
+                                                 "a folder")):
+        rc, out, err = _run(["diagnose", "predict", card, opt, path], monkeypatch, tmp_path)
+        assert rc == 2 and len(err) == 1 and line in err[0], err
+        assert out == ""  # nothing diagnosed first
+    assert (tmp_path / "a-file").read_text() == "mine\n"
+
+
+def test_a_set_folder_that_does_not_exist_is_named_so(tmp_path, monkeypatch):
+    rc, _, err = _run(["dataset", "info", "nowhere"], monkeypatch, tmp_path)
+    assert rc == 2 and err == ["rodpump: error: DIR = 'nowhere' does not exist (a generated "
+                               "set: a folder written by `rodpump dataset generate`)"], err
+    rc, _, err = _run(["diagnose", "evaluate", "--data", "nowhere", "--out", "o"], monkeypatch,
+                      tmp_path)
+    assert rc == 2 and err[0].startswith("rodpump: error: --data = 'nowhere' does not exist"), err
+
+
+@pytest.mark.parametrize("opt, line", [
+    ("--sample-rate", "--sample-rate = 'abc' is not a number or a '<number> <unit>' string in "
+                      "the allowed range [0.01, 100000] Hz"),
+    ("--stroke", "--stroke = 'abc' is not a number or a '<number> <unit>' string in the "
+                 "allowed range [0.05, 15] m (e.g. '86 in', '3.5 m')"),
+])
+def test_predict_quantity_options_name_their_range(opt, line, tmp_path, monkeypatch):
+    rc, _, err = _run(["diagnose", "predict", _card(tmp_path / "c.csv"), opt, "abc"],
+                      monkeypatch, tmp_path)
+    assert rc == 2 and err == [f"rodpump: error: {line}"], err

@@ -177,22 +177,27 @@ def write_manifest(out: Path, man: dict) -> None:
     atomic_write_text(Path(out) / "manifest.json", json.dumps(man, indent=1) + "\n")
 
 
-def read_manifest(out: Path) -> dict:
+def read_manifest(out: Path, what: str = "DIR") -> dict:
+    """The manifest of the generated set ``out`` (``what``: the option that named it, for
+    the messages)."""
     p = Path(out) / "manifest.json"
+    if not Path(out).exists():
+        raise ParameterError(f"{what} = {str(out)!r} does not exist (a generated set: a folder "
+                             f"written by `rodpump dataset generate`)")
     if not p.is_file():
-        raise ParameterError(f"DIR = {str(out)!r} is not a generated set (no manifest.json)")
+        raise ParameterError(f"{what} = {str(out)!r} is not a generated set (no manifest.json)")
     try:
         man = json.loads(p.read_text(encoding="utf-8"))
     except (OSError, json.JSONDecodeError) as e:
-        raise ParameterError(f"DIR = {str(out)!r}: manifest.json is unreadable ({e})") from None
+        raise ParameterError(f"{what} = {str(out)!r}: manifest.json is unreadable ({e})") from None
     if man.get("format") != FORMAT:
-        raise ParameterError(f"DIR = {str(out)!r}: manifest format {man.get('format')!r} is not "
+        raise ParameterError(f"{what} = {str(out)!r}: manifest format {man.get('format')!r} is not "
                              f"{FORMAT!r}")
     shards = man.get("shards")
     if not isinstance(shards, list):
-        raise ParameterError(f"DIR = {str(out)!r}: manifest.json has no list of shards")
+        raise ParameterError(f"{what} = {str(out)!r}: manifest.json has no list of shards")
     for e in shards:
-        manifest_shard_file(out, e)
+        manifest_shard_file(out, e, what)
     return man
 
 
@@ -220,7 +225,7 @@ def check_set_folder(out) -> None:
                          f"({shown}); give a new or empty folder, or a set to resume")
 
 
-def manifest_shard_file(out, entry) -> Path:
+def manifest_shard_file(out, entry, what: str = "DIR") -> Path:
     """The file of a manifest's shard entry, which must lie in the set's ``shards/`` folder
     (a manifest naming ``../../etc/passwd`` or an absolute path is refused)."""
     f = entry.get("file") if isinstance(entry, dict) else None
@@ -230,7 +235,7 @@ def manifest_shard_file(out, entry) -> Path:
         q = (Path(out) / f).resolve()
         ok = q.parent == base and q.name.startswith("part-") and q.suffix == ".parquet"
     if not ok:
-        raise ParameterError(f"DIR = {str(out)!r}: manifest.json names the shard file {f!r}, "
+        raise ParameterError(f"{what} = {str(out)!r}: manifest.json names the shard file {f!r}, "
                              f"which is not a part-*.parquet file in the set's {SHARD_DIR}/ "
                              f"folder; refused (the manifest was edited or is not this set's)")
     return q
@@ -255,13 +260,14 @@ def exclusive(out: Path):
         fl.release()
 
 
-def load(out, columns=None, *, with_failures: bool = False):
+def load(out, columns=None, *, with_failures: bool = False, what: str = "DIR"):
     """The samples of a generated set as a :class:`pandas.DataFrame`, sorted by index.
 
     Parameters
     ----------
     out : path  Folder written by :func:`rodpump.dataset.generate`.
     columns : list of str, optional  Read only these columns (``index`` is always read).
+    what : str  The option that named ``out`` (``--data``), for the messages.
 
     Returns
     -------
@@ -273,8 +279,8 @@ def load(out, columns=None, *, with_failures: bool = False):
     """
     import pandas as pd
 
-    man = read_manifest(out)
-    files = [str(manifest_shard_file(out, e)) for e in man["shards"]]
+    man = read_manifest(out, what)
+    files = [str(manifest_shard_file(out, e, what)) for e in man["shards"]]
     cols = None
     if columns is not None:
         bad = [c for c in columns if c not in SCHEMA.names]
@@ -288,7 +294,7 @@ def load(out, columns=None, *, with_failures: bool = False):
         except (pa.ArrowException, OSError) as e:   # a truncated or overwritten shard
             why = (str(e).splitlines() or [type(e).__name__])[0]
             raise ParameterError(
-                f"DIR = {str(out)!r}: a shard is unreadable ({why[:160]}); `rodpump dataset "
+                f"{what} = {str(out)!r}: a shard is unreadable ({why[:160]}); `rodpump dataset "
                 f"generate` with the same --out and options rewrites it") from None
     else:
         tab = SCHEMA.empty_table() if cols is None else SCHEMA.empty_table().select(cols)

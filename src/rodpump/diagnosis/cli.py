@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rodpump.cli import float_in, int_in
+from rodpump.cli import float_in, int_in, read_quantity
 from rodpump.errors import ParameterError
 
 
@@ -316,7 +316,7 @@ def _reader_options(args) -> dict:
         text = getattr(args, attr, None)
         if text is None:
             continue
-        v = parse_quantity(text, opt, unit)
+        v = read_quantity(opt, text, unit, f"[{lo:g}, {hi:g}] {unit}{hint}")
         if not (math.isfinite(v) and lo <= v <= hi):
             raise ParameterError(f"{opt} = {text!r} is outside the allowed range "
                                  f"[{lo:g}, {hi:g}] {unit}{hint}")
@@ -363,11 +363,18 @@ def _known_well(args):
 
 
 def _cmd_predict(args) -> int:
+    from rodpump.cli import check_out_file_writable, check_out_path
     from rodpump.diagnosis.api import diagnose
     from rodpump.diagnosis.data import read_measurements
 
     if args.source is not None:
         _check_source(args.source)
+    # the output paths before any input is read (a folder given as --summary, a file as
+    # --plot): one line at once, not after every file is diagnosed
+    if args.summary:
+        check_out_file_writable("--summary", args.summary)
+    if args.plot is not None:
+        check_out_path("--plot", args.plot, folder=True)
     trust = getattr(args, "trust_pickle", False)
     if args.model is not None and getattr(args, "well", None) is None:
         _load_model(args.model, None, trust)   # a bad --model: one line before any input

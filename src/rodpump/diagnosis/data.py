@@ -235,7 +235,7 @@ def load_samples(path, what: str = "--data", trust_pickle: bool = False):
         except ImportError:
             raise ParameterError(f"{what} = {str(path)!r} is a directory but rodpump.dataset "
                                  "is not installed to read it") from None
-        return load(p)
+        return load(p, what=what)
     if p.suffix.lower() == ".parquet":
         return read_samples_parquet(p, what)
     if is_pickle(p):
