@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import re
 
 import numpy as np
 import pytest
@@ -556,3 +557,220 @@ def test_fleet_alarms_persist_k_m_run_or_exit_2_naming_the_option(empty_fleet_st
         assert f"--persist-m = {mm} " in lines[0] and "[1, 1000]" in lines[0], lines
     else:
         assert f"--persist-k = {kk} " in lines[0] and f"[1, {mm}]" in lines[0], lines
+
+
+# ---- labelled field cards: `diagnose train --field-cards`, `diagnose evaluate --field-cards` --
+#: the states of the tiny field cards, each its own card shape (a model can tell them apart)
+FIELD_STATES = ("normal", "fluid_pound", "gas_interference")
+#: what a card line / file of the generated field cards is, good more often
+CARD_KINDS = ["good"] * 6 + ["wrong_columns", "non_number", "nan", "inf", "huge", "constant",
+                             "too_short", "open", "unknown_label", "empty_label"]
+
+
+def _tiny_card(state, j):
+    """A closed card of 24 samples [m, kN] of ``state``'s shape (``j``: a little noise)."""
+    k = FIELD_STATES.index(state)
+    t = np.linspace(0.0, 1.0, 24, endpoint=False)
+    x = 1.5 * (1.0 - np.cos(2 * np.pi * t))
+    F = 50 + (10 + 4 * k) * np.tanh((1.5 + k) * np.sin(2 * np.pi * t + 0.4 * k)) \
+        + 0.2 * np.sin(6 * np.pi * t + j)
+    return x, F
+
+
+def _card_cells(state, j, kind):
+    """(positions, loads, label) text of one card of ``kind`` (CARD_KINDS)."""
+    x, F = _tiny_card(state, j)
+    xs, Fs = [f"{v:.3f}" for v in x], [f"{v:.2f}" for v in F]
+    label = {"unknown_label": "bogus_state", "empty_label": ""}.get(kind, state)
+    if kind == "wrong_columns":
+        Fs = Fs[:-3]
+    elif kind == "non_number":
+        Fs[5] = "12,5kN" if j % 2 else "abc"
+    elif kind in ("nan", "inf", "huge"):
+        Fs[7] = {"nan": "nan", "inf": "-inf" if j % 2 else "inf", "huge": "1e308"}[kind]
+    elif kind == "constant":
+        Fs = ["50"] * len(Fs)
+    elif kind == "too_short":
+        xs, Fs = xs[:2], Fs[:2]
+    elif kind == "open":
+        xs, Fs = xs[:len(xs) // 2], Fs[:len(Fs) // 2]
+    return xs, Fs, label
+
+
+@st.composite
+def field_card_inputs(draw):
+    """A labelled field-card input: an sktime .ts text or a folder of card CSV files with a
+    labels CSV, valid or malformed (wrong column counts, non-numbers, NaN/inf, unknown or
+    empty labels, empty files, one state, too few cards), and the command to run on it."""
+    fmt = draw(st.sampled_from(["ts", "ts", "folder"]))
+    # valid inputs, valid ones with a bad card or two, and anything (edge cases)
+    mode = draw(st.sampled_from(["valid", "valid", "mixed", "edge"]))
+    n_states = draw(st.sampled_from([2, 3] if mode != "edge" else [1, 2, 2, 3]))
+    states = list(draw(st.permutations(FIELD_STATES)))[:n_states]
+    cards = []
+    for s in states:
+        for j in range(draw(st.integers(*{"valid": (3, 4), "mixed": (2, 4)}.get(mode, (0, 4))))):
+            cards.append((s, j, "good" if mode != "edge" else draw(st.sampled_from(CARD_KINDS))))
+    if mode == "mixed" and cards:
+        for _ in range(draw(st.integers(1, 2))):
+            i = draw(st.integers(0, len(cards) - 1))
+            cards[i] = cards[i][:2] + (draw(st.sampled_from(CARD_KINDS[6:])),)
+    special = None if mode == "valid" else draw(st.sampled_from(
+        [None] * 6 + ["empty", "header_only", "binary", "no_labels", "labels_columns",
+                      "labels_binary", "missing_file", "directory_card"]))
+    cmd = draw(st.sampled_from(["train", "cv", "cv", "evaluate"]))
+    k = draw(st.sampled_from([2, 2, 3, 4]))
+    return fmt, cards, special, cmd, k
+
+
+def _write_field_cards(root, fmt, cards, special):
+    """The input of :func:`field_card_inputs` under ``root``: ``(--field-cards, --labels)``."""
+    if fmt == "ts":
+        path = root / "cards.ts"
+        lines = ["# tiny labelled cards", "@problemName tiny", "@data"]
+        for s, j, kind in cards:
+            xs, Fs, label = _card_cells(s, j, kind)
+            lines.append(f"{','.join(xs)}:{','.join(Fs)}:{label}")
+        text = {"empty": "", "header_only": "\n".join(lines[:3]) + "\n"}.get(
+            special, "\n".join(lines) + "\n")
+        if special == "binary":
+            path.write_bytes(b"\xff\xfe\x00\x01@data\n\x00\x00")
+        else:
+            path.write_text(text)
+        return str(path), None
+    folder = root / "cards"
+    folder.mkdir()
+    rows = ["file,state"]
+    for i, (s, j, kind) in enumerate(cards):
+        xs, Fs, label = _card_cells(s, j, kind)
+        name = f"c{i}.csv"
+        if special == "directory_card" and i == 0:
+            (folder / name).mkdir()
+        elif not (special == "missing_file" and i == 0):
+            (folder / name).write_text("position_m,load_N\n" + "\n".join(
+                f"{a},{b}" for a, b in zip(xs, Fs[:len(xs)], strict=False)) + "\n")
+        rows.append(f"{name},{label}")
+    labels = folder / "labels.csv"
+    if special == "labels_columns":
+        labels.write_text("name;label\n" + "\n".join(r.replace(",", ";") for r in rows[1:]))
+    elif special == "labels_binary":
+        labels.write_bytes(b"\xff\xfe\x00file,state\x00\n")
+    elif special in ("empty", "header_only"):
+        labels.write_text("" if special == "empty" else "file,state\n")
+    elif special != "no_labels":
+        labels.write_text("\n".join(rows) + "\n")
+    return str(folder), None
+
+
+def _finite_metrics(res):
+    for key in ("accuracy", "macro_recall", "coverage"):
+        assert math.isfinite(res[key]) and 0.0 <= res[key] <= 1.0, (key, res[key])
+
+
+@settings(FUZZ, max_examples={"default": 8, "ci": 20, "long": 300}.get(PROFILE, 8))
+@given(case=field_card_inputs())
+def test_labelled_field_cards_train_and_evaluate_or_exit_2_in_one_line(tmp_path_factory, case):
+    """``diagnose train --source card --field-cards PATH``, ``diagnose evaluate
+    --field-cards PATH [--cv K]`` on generated field cards (tiny: 24 samples, a dozen cards,
+    so one command takes a second or two): exit 0 with a finite result, or exit 2 with one
+    error line naming the problem (the cards left out are logged above it, one line each);
+    never a traceback or an internal error."""
+    import json
+
+    fmt, cards, special, cmd, k = case
+    root = tmp_path_factory.mktemp("fc")
+    path, labels = _write_field_cards(root, fmt, cards, special)
+    lab = [] if labels is None else ["--labels", labels]
+    out = root / "out"
+    if cmd == "train":
+        argv = ["diagnose", "train", "--source", "card", "--field-cards", path, *lab,
+                "--out", str(root / "m.json.gz")]
+    else:
+        argv = ["diagnose", "evaluate", "--field-cards", path, *lab, "--out", str(out)]
+        argv += ["--cv", str(k)] if cmd == "cv" else ["--model", "builtin:card"]
+    rc, err, stdout = _cli_run(argv)
+    lines = err.splitlines()
+    event(f"{cmd} exit {rc}")
+    assert "Traceback" not in err and "internal error" not in err, (argv, err)
+    assert rc in (0, 2), (argv, rc, err)
+    errors = [ln for ln in lines if ": error: " in ln]
+    if rc == 2:
+        assert len(errors) == 1 and lines[-1] == errors[0], (argv, err)
+        assert any(o in errors[0] for o in ("--field-cards", "--labels", "--cv", "--states")), \
+            (argv, errors)
+        return
+    assert not errors, (argv, err)
+    if cmd == "train":
+        m = re.search(r"CV balanced accuracy by well (\S+),", stdout)
+        assert m and math.isfinite(float(m.group(1))), stdout
+        assert (root / "m.json.gz").is_file()
+    else:
+        _finite_metrics(json.loads((out / "metrics.json").read_text()))
+
+
+def _ts_of(path, cards):
+    lines = ["@problemName tiny", "@data"]
+    for s, j, kind in cards:
+        xs, Fs, label = _card_cells(s, j, kind)
+        lines.append(f"{','.join(xs)}:{','.join(Fs)}:{label}")
+    path.write_text("\n".join(lines) + "\n")
+    return str(path)
+
+
+@pytest.mark.parametrize("per_state, argv, line", [
+    # found by the property test above (each was an internal error or named no option)
+    ({"normal": 3}, ["train", "--source", "card"],
+     "--field-cards = '{p}': the cards are all of one state (normal, 3 cards); a model needs "
+     "cards of 2 states or more (add cards of another state, or train beside a simulated "
+     "set: --data)"),
+    ({"normal": 2, "fluid_pound": 2}, ["train", "--source", "card"], None),
+    ({"normal": 2, "fluid_pound": 2, "gas_interference": 2}, ["evaluate", "--cv", "2"], None),
+    ({"normal": 3, "fluid_pound": 2}, ["evaluate", "--cv", "2"],
+     "--cv = 2: too few field cards a state for 2-fold cross-validation: fold 1 trains on"),
+])
+def test_few_field_cards_train_or_are_refused_naming_the_option(per_state, argv, line,
+                                                                tmp_path):
+    p = _ts_of(tmp_path / "c.ts", [(s, j, "good") for s, n in per_state.items()
+                                   for j in range(n)])
+    out = ["--out", str(tmp_path / ("m.json.gz" if argv[0] == "train" else "ev"))]
+    rc, err, _ = _cli_run(["diagnose", *argv, "--field-cards", p, *out])
+    assert "internal error" not in err and "Traceback" not in err, err
+    if line is None:
+        assert rc == 0, err
+        return
+    assert rc == 2 and err.splitlines()[-1].startswith("rodpump: error: "), err
+    assert line.format(p=p) in err.splitlines()[-1], err
+
+
+def test_unreadable_labels_and_ts_files_are_one_line_naming_the_option(tmp_path):
+    good = [(s, j, "good") for s in FIELD_STATES for j in range(3)]
+    _write_field_cards(tmp_path, "folder", good, None)
+    d = tmp_path / "cards"
+    (d / "bin.csv").write_bytes(b"\xff\xfe\x00file,state\x00\n")
+    cases = [
+        (["--field-cards", str(d), "--labels", str(d / "bin.csv")],
+         f"--labels = '{d / 'bin.csv'}' is not a text CSV of columns file,state ("),
+        (["--field-cards", str(d), "--labels", str(d)],
+         f"--labels = '{d}' is a folder; give the CSV file with columns file,state"),
+    ]
+    ts = tmp_path / "bin.ts"
+    ts.write_bytes(b"\xff\xfe@data\n")
+    cases.append((["--field-cards", str(ts)],
+                  f"--field-cards = '{ts}': cannot be read as a .ts text file ("))
+    bad = _ts_of(tmp_path / "u.ts", good[:3] + [("normal", 9, "unknown_label")])
+    cases.append((["--field-cards", bad], "label 'bogus_state' is not a state of `rodpump "
+                                          "states` (one of double_valve_leak, "))
+    for args, line in cases:
+        rc, err, _ = _cli_run(["diagnose", "evaluate", "--cv", "2", *args, "--out",
+                               str(tmp_path / "ev")])
+        assert rc == 2 and len(err.splitlines()) == 1 and line in err, (args, err)
+        assert "--states" not in err, err
+
+
+def test_a_folder_that_is_no_generated_set_is_named_by_its_option(tmp_path):
+    """``--data`` (it said ``DIR = ...``, the name of `dataset info`'s argument)."""
+    for cmd in (["train", "--out", str(tmp_path / "m.json.gz")],
+                ["evaluate", "--out", str(tmp_path / "ev")]):
+        rc, err, _ = _cli_run(["diagnose", *cmd, "--data", str(tmp_path)])
+        assert rc == 2 and err == (f"rodpump: error: --data = '{tmp_path}' is not a "
+                                   "generated set (no manifest.json)"), err

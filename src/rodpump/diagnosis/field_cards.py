@@ -118,7 +118,7 @@ def _state_of(label, where, lmap, known):
                 "names) or 'LABEL=state,...'")
         raise ParameterError(f"field_cards: {where}: label {label!r} is not a state of "
                              f"`rodpump states`{' nor mapped by label_map' if lmap else ''} "
-                             f"(states: {', '.join(sorted(known))}){hint}")
+                             f"(one of {', '.join(sorted(known))}){hint}")
     return s
 
 
@@ -134,21 +134,32 @@ def _sha256(*paths) -> str:
 def _label_rows(labels):
     """``(row number, file, state)`` of a ``file,state`` CSV."""
     p = Path(labels)
+    if p.is_dir():
+        raise ParameterError(f"labels = {str(labels)!r} is a folder; give the CSV file with "
+                             "columns file,state")
     if not p.is_file():
         raise ParameterError(f"labels = {str(labels)!r} does not exist (a CSV with columns "
                              "file,state)")
-    with open(p, newline="", encoding="utf-8-sig") as f:
-        rd = csv.DictReader(f)
-        cols = [c.strip().lower() for c in (rd.fieldnames or [])]
-        if "file" not in cols or "state" not in cols:
-            raise ParameterError(f"labels = {str(labels)!r} has columns {cols}; the columns "
-                                 "file,state are needed")
-        out = []
-        for i, r in enumerate(rd, 2):
-            r = {str(k).strip().lower(): (v or "").strip() for k, v in r.items() if k}
-            if r.get("file"):
-                out.append((i, r["file"], r.get("state", "")))
-        return out
+    try:
+        with open(p, newline="", encoding="utf-8-sig") as f:
+            rd = csv.DictReader(f)
+            cols = [c.strip().lower() for c in (rd.fieldnames or [])]
+            if "file" not in cols or "state" not in cols:
+                raise ParameterError(f"labels = {str(labels)!r} has columns {cols}; the "
+                                     "columns file,state are needed")
+            out = []
+            for i, r in enumerate(rd, 2):
+                r = {str(k).strip().lower(): (v or "").strip() for k, v in r.items()
+                     if k and isinstance(v, str)}
+                if r.get("file"):
+                    out.append((i, r["file"], r.get("state", "")))
+            return out
+    except (UnicodeDecodeError, csv.Error) as e:
+        raise ParameterError(f"labels = {str(labels)!r} is not a text CSV of columns "
+                             f"file,state ({e})") from None
+    except OSError as e:
+        raise ParameterError(f"labels = {str(labels)!r} cannot be read "
+                             f"({e.strerror or e})") from None
 
 
 def _folder_cards(folder, labels, lmap, known, refused):
@@ -166,8 +177,8 @@ def _folder_cards(folder, labels, lmap, known, refused):
         st = _state_of(label, f"{Path(labels).name} row {i} ({name})", lmap, known)
         p = base / name
         if not p.is_file():
-            refused.append(f"{name}: refused: does not exist in {str(base)!r} (row {i} of "
-                           f"{Path(labels).name})")
+            refused.append(f"{name}: refused: {'is a folder' if p.is_dir() else 'does not exist'}"
+                           f" in {str(base)!r} (row {i} of {Path(labels).name})")
             continue
         try:
             rec = read_measurement(p, source="card")
@@ -192,7 +203,12 @@ def _ts_cards(path, lmap, known, refused):
 
     out = []
     name = Path(path).name
-    for ln, rec in ts_records(path):
+    try:
+        records = list(ts_records(path))
+    except ParameterError as e:  # the file itself (not one line) cannot be read
+        raise ParameterError(f"field_cards = {str(path)!r}: "
+                             f"{str(e).removeprefix(f'{path}: ')}") from None
+    for ln, rec in records:
         if isinstance(rec, ParameterError):
             why = str(rec).removeprefix(f"{path}: line {ln} ")
             refused.append(f"{name} line {ln}: refused: {why}")

@@ -379,6 +379,12 @@ def fit_model(X, y, well, source="power", kind="svm", groups=None, *, cv_folds=4
                               progress, cnn_options)
     folds = min(cv_folds, n_wells)
     cv = GroupKFold(n_splits=folds)
+    for tr, _ in cv.split(X, y, well):  # a classifier is fitted on each training part
+        if len(np.unique(y[tr])) < 2:
+            raise ParameterError(
+                f"training set: a fold of the {folds}-fold cross-validation by well trains "
+                f"on one state only ({', '.join(f'{c} {n}' for c, n in zip(classes, counts, strict=True))} "
+                "samples in all): give more wells or cards of each state")
     pipe = _pipeline(source, kind, groups)
     if grid is None:
         grid = ({"C": [3.0, 30.0, 300.0], "gamma": ["scale", 0.3, 0.03]} if kind == "svm"

@@ -95,10 +95,20 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
         k = len(self.classes_)
         # out-of-fold decision values for the sigmoids
         dec = np.zeros((X.shape[0], k * (k - 1) // 2))
-        nmin = int(np.min(np.unique(y, return_counts=True)[1]))
-        folds = max(2, min(self.cv, nmin))
-        skf = StratifiedKFold(folds, shuffle=True, random_state=self.random_state)
-        for tr, te in skf.split(X, y):
+        counts = np.unique(y, return_counts=True)[1]
+        folds = max(2, min(self.cv, int(np.min(counts))))
+        # a handful of samples (a user's few field cards): no fold split when every state
+        # has one sample (StratifiedKFold refuses it), and where a fold's training part
+        # holds one state only, the full SVM's (in-sample) decision values, as below for
+        # a fold that lacks a state
+        splits = (list(StratifiedKFold(folds, shuffle=True, random_state=self.random_state)
+                       .split(X, y)) if int(np.max(counts)) >= folds else [])
+        if not splits:
+            dec[:] = self.svc_.decision_function(X).reshape(X.shape[0], -1)
+        for tr, te in splits:
+            if len(np.unique(y[tr])) < 2:
+                dec[te] = self.svc_.decision_function(X[te]).reshape(len(te), -1)
+                continue
             m = self._svc().fit(X[tr], y[tr], sample_weight=None if w is None else w[tr])
             # (two classes: libsvm returns one column as a 1-D array)
             if len(m.classes_) != k:

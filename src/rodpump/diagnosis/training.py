@@ -354,6 +354,12 @@ def fit_inputs(sim, fc, src, kind, grid, min_coverage, field_weight=None, man=No
 
         wf = class_weights(None if sim is None else sim[1], fc, field_weight)
         if sim is None:
+            if len(fc.counts()) < 2:
+                raise ParameterError(
+                    f"field_cards = {fc.source!r}: the cards are all of one state "
+                    f"({next(iter(fc.counts()))}, {fc.n} cards); a model needs cards of 2 states "
+                    "or more (add cards of another state, or train beside a simulated set: "
+                    "data)")
             X, y, g = fc.X, fc.y, fc.groups()
             w = None if field_weight is None else wf
             man["training_manifest_sha256"] = fc.sha256
@@ -427,8 +433,18 @@ def cross_validate(fc, k: int = 5, data=None, states=None, field_weight=None,
     P_all, pred_all, y_all, folds, classes_all = [], [], [], [], set()
     for i, (tr, te) in enumerate(skf.split(fc.X, fc.y)):
         assert not set(tr) & set(te)
-        m = fit_inputs(sim, fc.subset(tr), "card", kind, grid, min_coverage, field_weight,
-                       man={}, log=lambda s: None)
+        part = fc.subset(tr)
+        try:
+            m = fit_inputs(sim, part, "card", kind, grid, min_coverage, field_weight,
+                           man={}, log=lambda s: None)
+        except ParameterError as e:
+            if not str(e).startswith("training set:"):
+                raise
+            raise ParameterError(
+                f"cv = {k}: too few field cards a state for {k}-fold cross-validation: fold "
+                f"{i + 1} trains on {', '.join(f'{s} {n}' for s, n in part.counts().items())}"
+                ", too few for its model's own cross-validation by card (add cards, lower "
+                "cv, or leave a state out with states)") from None
         P = m.predict_proba(fc.X[te])
         cls = list(m.classes)
         best = np.asarray(cls, dtype=object)[np.argmax(P, axis=1)].astype(str)
