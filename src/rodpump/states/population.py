@@ -47,18 +47,11 @@ well configurations, reproducible from ``(seed, index)``:
 * a tubing head pressure of 0.2-1.2 MPa (30-175 psi, :data:`WELLHEAD_PRESSURE_RANGE_PA`);
 * free gas at the intake only in the gassy wells (a fifth, 0.5-3 % past the gas anchor,
   drawn from their own random stream; gas interference starts at 5 %);
-* Gibbs damping factor 0.025-0.1, log-uniform at 1200 m (half the middle of the range
-  reported between Gibbs' design value and field fits: the real parted strings, which lift
-  no fluid, open their cards by half what 0.05-0.2 gives; docs/validation.md), scaled with
-  the string length (a constant damping coefficient per unit rod mass, 0.02-0.4) plus the
-  Couette drag of the well's liquid on the rods
-  (:func:`rodpump.simulator.rod_string.couette_damping_factor`); normal wells keep a
+* Gibbs damping factor 0.05-0.2, log-uniform (the middle of the range reported between
+  Gibbs' design value and field fits) at 1200 m, scaled with the string length (a
+  constant damping coefficient per unit rod mass, 0.02-0.4) plus the Couette drag of the well's liquid on the
+  rods (:func:`rodpump.simulator.rod_string.couette_damping_factor`); normal wells keep a
   viscosity below 0.045 Pa s (heavier oils are the ``heavy_oil`` state);
-* a Kelvin-Voigt (strain-rate) damping time ``rods.structural_damping_s`` of 3-10 ms,
-  log-uniform (:data:`STRUCTURAL_DAMPING_RANGE_S`): it damps the first mode, ratio
-  ``zeta_1 = omega_1 beta / 2 = pi a beta / (4 L)``, 0.01-0.03 at 1200 m, without a force
-  on the rigid motion of the string, so the card rings as little as the field's without
-  opening at mid-stroke;
 * a motor sized for the quasi-static load (RMS and peak gearbox torque, the pumped-off
   fluid load, and a parted string under 1.4 x rated torque) and scaled in per
   unit from the dissertation's 30 kW motor, 4-12 poles and 50/60 Hz, belt and reducer
@@ -180,9 +173,7 @@ MAX_STRETCH_FRACTION_FG = 0.45
 FIBREGLASS_NN0_RANGE = (0.15, 0.3)
 #: Gibbs damping factor of the population (log-uniform; the Couette drag of the well's
 #: liquid is added) [-]
-DAMPING_RANGE = (0.025, 0.1)
-#: Kelvin-Voigt (strain-rate) damping time of the rod material and couplings, log-uniform [s]
-STRUCTURAL_DAMPING_RANGE_S = (3e-3, 1e-2)
+DAMPING_RANGE = (0.05, 0.2)
 #: the string length at which DAMPING_RANGE applies [m] (D grows with the length at a
 #: constant damping coefficient per unit mass), and the bounds of the resulting factor [-]
 DAMPING_REF_DEPTH_M, DAMPING_CLIP = 1200.0, (0.02, 0.4)
@@ -863,7 +854,7 @@ def _draw(rng, seed, index, n_elements, rng_fg, liquid_rate_m3d=None) -> WellPar
     rods = RodStringParams(
         tapers=tapers, n_elements=n_el, damping_factor=D_damp,
         plunger_friction_N=F_pf, stuffing_box_friction_N=F_sb,
-        structural_damping_s=float(math.exp(rng.uniform(*np.log(STRUCTURAL_DAMPING_RANGE_S)))),
+        structural_damping_s=float(rng.uniform(5e-5, 3e-4)),
         coulomb_friction_N=fric * sum(
             t.density_kgm3 * t.area_m2 * t.length_m for t in tapers) * G,
         plunger_mass_kg=float(rng.uniform(8.0, 30.0)),
