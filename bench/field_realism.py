@@ -272,13 +272,17 @@ def main(argv=None):
                     "markdown table (real / simulated)")
     ap.add_argument("--out", default="/tmp/rodpump-realism")
     a = ap.parse_args(argv)
+    from rodpump.errors import ParameterError
 
+    # options that contradict each other are refused whether or not the cards are present
+    if a.remeasure and not (a.data or a.quick or a.sim_wells):
+        raise ParameterError("--remeasure with --sim-wells 0 has no simulated set to measure "
+                             "again: give --data DIR or --sim-wells N (N >= 1)")
     path = cards_or_say(a.cards, "field_realism")
     if path is None:
         return 0
     from rodpump.diagnosis import data as D
     from rodpump.diagnosis.api import resolve_model
-    from rodpump.errors import ParameterError
     from rodpump.io import make_output_folder
     from rodpump.states.realism import (
         FIELD_LABELS,
@@ -289,9 +293,6 @@ def main(argv=None):
         summarize,
     )
 
-    if a.remeasure and not (a.data or a.quick or a.sim_wells):
-        raise ParameterError("--remeasure with --sim-wells 0 has no simulated set to measure "
-                             "again: give --data DIR or --sim-wells N (N >= 1)")
     out = make_output_folder(a.out, "--out")
     cards = read_ts(path)
     unknown = sorted({lab for _, _, lab in cards} - set(FIELD_LABELS))
